@@ -1,0 +1,1 @@
+"""Semantic placement testbed on Drake."""

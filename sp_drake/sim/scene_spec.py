@@ -1,0 +1,171 @@
+"""The typed, human-editable scene description: a room, its furniture and its objects.
+
+Scenes are dataclasses read and written with Drake's `yaml_load_typed` / `yaml_dump_typed`.
+World frame: the room's floor spans [0, width] x [0, depth] at z = 0, z up.
+Furniture stands on the floor at (x, y) with a yaw; its model's front faces local -y.
+An object's `xyz` is the world position of its model origin (the centre of its bottom).
+"""
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+
+from sp_drake.errors import SceneError
+from sp_drake.files import atomic_write_text
+from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES
+
+SCENE_FORMAT_VERSION = 1
+ROOM_TYPES = ("living_room", "bedroom", "kitchen", "office")
+FLOOR = "floor"
+
+
+@dataclass
+class RoomSpec:
+    width: float = 5.0  # along world x, metres
+    depth: float = 4.0  # along world y
+    height: float = 2.6
+    wall_thickness: float = 0.1
+    floor_color: list[float] = field(default_factory=lambda: [0.62, 0.52, 0.42])
+    wall_color: list[float] = field(default_factory=lambda: [0.9, 0.88, 0.84])
+
+
+@dataclass
+class FurnitureSpec:
+    name: str = ""
+    kind: str = "table"
+    xy: list[float] = field(default_factory=lambda: [0.0, 0.0])
+    yaw: float = 0.0  # radians
+    size: list[float] = field(default_factory=lambda: [1.2, 0.8, 0.75])  # width, depth, height
+    color: list[float] = field(default_factory=lambda: [0.5, 0.35, 0.2])
+    accent: list[float] = field(default_factory=lambda: [0.3, 0.2, 0.1])
+
+
+@dataclass
+class ObjectSpec:
+    name: str = ""
+    category: str = "vase"
+    xyz: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    yaw: float = 0.0  # radians
+    size: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.25])
+    color: list[float] = field(default_factory=lambda: [0.2, 0.4, 0.7])
+    accent: list[float] = field(default_factory=lambda: [0.9, 0.9, 0.9])
+    support: str = FLOOR  # name of the furniture it stands on, or "floor"
+    surface: str = ""  # name of the support's surface ("" on the floor)
+
+
+@dataclass
+class SceneSpec:
+    version: int = SCENE_FORMAT_VERSION
+    seed: int = 0
+    room_type: str = "living_room"
+    room: RoomSpec = field(default_factory=RoomSpec)
+    furniture: list[FurnitureSpec] = field(default_factory=list)
+    objects: list[ObjectSpec] = field(default_factory=list)
+
+    def furniture_by_name(self) -> dict[str, FurnitureSpec]:
+        return {f.name: f for f in self.furniture}
+
+
+def _vector(value, n: int, what: str, *, positive: bool = False) -> None:
+    if len(value) != n or not all(math.isfinite(float(v)) for v in value):
+        raise SceneError(f"{what} must be {n} finite numbers, got {list(value)}")
+    if positive and any(float(v) <= 0 for v in value):
+        raise SceneError(f"{what} must be positive, got {list(value)}")
+
+
+def _color(value, what: str) -> None:
+    _vector(value, 3, what)
+    if any(not 0.0 <= float(v) <= 1.0 for v in value):
+        raise SceneError(f"{what} must be RGB in [0, 1], got {list(value)}")
+
+
+def validate_scene(spec: SceneSpec) -> SceneSpec:
+    """Check a scene for everything a builder relies on; raise SceneError naming the field."""
+    if spec.version != SCENE_FORMAT_VERSION:
+        raise SceneError(f"scene version {spec.version} is not supported "
+                         f"(this build reads version {SCENE_FORMAT_VERSION})")
+    if spec.room_type not in ROOM_TYPES:
+        raise SceneError(f"unknown room_type {spec.room_type!r}; expected one of {ROOM_TYPES}")
+    room = spec.room
+    _vector([room.width, room.depth, room.height, room.wall_thickness], 4,
+            "room width/depth/height/wall_thickness", positive=True)
+    _color(room.floor_color, "room.floor_color")
+    _color(room.wall_color, "room.wall_color")
+    names: set[str] = set()
+    for i, f in enumerate(spec.furniture):
+        what = f"furniture[{i}] ({f.name or 'unnamed'})"
+        if not f.name or f.name in names or f.name == FLOOR:
+            raise SceneError(f"{what}: name must be unique, non-empty and not 'floor'")
+        names.add(f.name)
+        if f.kind not in RECEPTACLE_CATEGORIES:
+            raise SceneError(f"{what}: unknown kind {f.kind!r}; expected one of "
+                             f"{', '.join(RECEPTACLE_CATEGORIES)}")
+        _vector(f.xy, 2, f"{what}.xy")
+        _vector([f.yaw], 1, f"{what}.yaw")
+        _vector(f.size, 3, f"{what}.size", positive=True)
+        _color(f.color, f"{what}.color")
+        _color(f.accent, f"{what}.accent")
+        if not (0 <= f.xy[0] <= room.width and 0 <= f.xy[1] <= room.depth):
+            raise SceneError(f"{what}: xy {list(f.xy)} lies outside the room "
+                             f"[0, {room.width}] x [0, {room.depth}]")
+    for i, o in enumerate(spec.objects):
+        what = f"objects[{i}] ({o.name or 'unnamed'})"
+        if not o.name or o.name in names or o.name == FLOOR:
+            raise SceneError(f"{what}: name must be unique, non-empty and not 'floor'")
+        names.add(o.name)
+        if o.category not in OBJECT_CATEGORIES:
+            raise SceneError(f"{what}: unknown category {o.category!r}; expected one of "
+                             f"{', '.join(OBJECT_CATEGORIES)}")
+        _vector(o.xyz, 3, f"{what}.xyz")
+        _vector([o.yaw], 1, f"{what}.yaw")
+        _vector(o.size, 3, f"{what}.size", positive=True)
+        _color(o.color, f"{what}.color")
+        _color(o.accent, f"{what}.accent")
+        if o.support != FLOOR and o.support not in spec.furniture_by_name():
+            raise SceneError(f"{what}: support {o.support!r} is neither 'floor' nor a "
+                             "furniture name in this scene")
+        if not (0 <= o.xyz[0] <= room.width and 0 <= o.xyz[1] <= room.depth
+                and 0 <= o.xyz[2] <= room.height):
+            raise SceneError(f"{what}: xyz {list(o.xyz)} lies outside the room")
+    return spec
+
+
+def scene_from_yaml(text: str, *, source: str = "<string>") -> SceneSpec:
+    """Parse and validate a scene; any problem becomes a SceneError naming `source`."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise SceneError(f"{source}: not valid YAML ({e.__class__.__name__}: "
+                         f"{str(e).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise SceneError(f"{source}: expected a YAML mapping with room/furniture/objects, "
+                         f"got {type(data).__name__}")
+    try:
+        spec = yaml_load_typed(schema=SceneSpec, data=text)
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise SceneError(f"{source}: does not match the scene schema: {e}") from None
+    try:
+        return validate_scene(spec)
+    except SceneError as e:
+        raise SceneError(f"{source}: {e}") from None
+
+
+def load_scene(path) -> SceneSpec:
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise SceneError(f"cannot read scene file {path}: {e}") from None
+    return scene_from_yaml(text, source=str(path))
+
+
+def scene_to_yaml(spec: SceneSpec) -> str:
+    return yaml_dump_typed(validate_scene(spec))
+
+
+def save_scene(spec: SceneSpec, path) -> Path:
+    """Validate, then write atomically (an existing file is replaced only on success)."""
+    return atomic_write_text(path, scene_to_yaml(spec))
