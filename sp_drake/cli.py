@@ -1,0 +1,111 @@
+"""`sp-drake` command line: parse, call the library, print. Bad input -> one line, exit 2."""
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from sp_drake.errors import SPError
+
+logger = logging.getLogger("sp_drake")
+
+
+def _scene_sample(args) -> int:
+    from sp_drake.sim.sampler import sample_scene
+    from sp_drake.sim.scene_spec import save_scene
+
+    scene = sample_scene(args.seed, args.room)
+    path = save_scene(scene, args.out)
+    counts = {}
+    for o in scene.objects:
+        counts[o.category] = counts.get(o.category, 0) + 1
+    print(f"wrote {path}: {scene.room_type} {scene.room.width:.2f} x {scene.room.depth:.2f} m, "
+          f"{len(scene.furniture)} furniture, {len(scene.objects)} objects "
+          f"({', '.join(f'{n} {c}' for c, n in sorted(counts.items()))})")
+    return 0
+
+
+def _render(scene, out: Path, camera_arg: str | None, width: int, height: int) -> None:
+    from sp_drake.sim.cameras import CameraSpec, parse_camera_arg
+    from sp_drake.sim.render_files import category_dir_name, write_view
+    from sp_drake.sim.renderer import SceneRenderer
+    from sp_drake.sim.view_ground_truth import default_camera_pose, render_with_ground_truth
+
+    X_WC = parse_camera_arg(camera_arg) if camera_arg else default_camera_pose(scene)
+    renderer = SceneRenderer(scene, camera=CameraSpec(width=width, height=height))
+    view = render_with_ground_truth(renderer, X_WC)
+    names_by_label = {label: name for name, label in renderer.station.scene.labels.items()}
+    write_view(out, view, names_by_label)
+    print(f"rendered {width}x{height} into {out}/ (rgb.png, depth.npy, labels.png, camera.json)")
+    for category, cv in view.categories.items():
+        t = cv.truth
+        print(f"  {category:13s} target {int((t.target > 0).sum()):6d} px   "
+              f"receptacles {int((t.receptacles > 0).sum()):6d} px   "
+              f"surfaces {int((t.surfaces > 0).sum()):6d} px   "
+              f"-> {out / category_dir_name(category) / 'overlay.png'}")
+
+
+def _scene_render(args) -> int:
+    from sp_drake.sim.scene_spec import load_scene
+
+    _render(load_scene(args.scene), Path(args.out), args.camera, args.width, args.height)
+    return 0
+
+
+def _demo(args) -> int:
+    from sp_drake.sim.sampler import sample_scene
+    from sp_drake.sim.scene_spec import save_scene
+
+    out = Path(args.out)
+    scene = sample_scene(args.seed, "living_room")
+    save_scene(scene, out / "scene.yaml")
+    print(f"sampled a living room (seed {args.seed}) -> {out / 'scene.yaml'}")
+    _render(scene, out, None, args.width, args.height)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sp-drake", description=__doc__)
+    parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    demo = sub.add_parser("demo", help="sample a living room, render it with its masks")
+    demo.add_argument("--seed", type=int, default=7)
+    demo.add_argument("--out", default="out/demo")
+    demo.add_argument("--width", type=int, default=640)
+    demo.add_argument("--height", type=int, default=480)
+    demo.set_defaults(func=_demo)
+
+    scene = sub.add_parser("scene", help="sample and render scenes").add_subparsers(
+        dest="scene_command", required=True)
+    sample = scene.add_parser("sample", help="write a procedurally sampled scene as YAML")
+    sample.add_argument("--seed", type=int, default=0)
+    sample.add_argument("--room", choices=["living_room", "bedroom", "kitchen", "office"],
+                        default=None, help="room type (default: drawn from the seed)")
+    sample.add_argument("--out", required=True)
+    sample.set_defaults(func=_scene_sample)
+    render = scene.add_parser("render", help="render a scene YAML with ground-truth masks")
+    render.add_argument("scene")
+    render.add_argument("--out", required=True)
+    render.add_argument("--camera", default=None,
+                        help="x,y,z,yaw,pitch in metres/degrees (pitch<0 looks down); "
+                             "default: a head-height view of the largest receptacle")
+    render.add_argument("--width", type=int, default=640)
+    render.add_argument("--height", type=int, default=480)
+    render.set_defaults(func=_scene_render)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=logging.DEBUG if args.verbose else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s")
+    try:
+        return args.func(args)
+    except SPError as e:
+        print(f"sp-drake: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,127 @@
+"""Ground truth for a view and an object category, from label and depth images alone.
+
+Pure functions (no diagram): given the with-object render's labels, and the object-free
+render's labels and depth with the camera, they give the paper's masks:
+- target placement regions: where the instances of the category were, as seen;
+- the receptacle instance map: the receptacles valid for the category;
+- the receptacle-surface instance map: only their upward-facing pixels (normal within
+  `max_tilt_deg` of world up), the "placeable" surfaces of RSP / RSR.
+Instance maps are int32 H x W with 0 = background; an instance keeps its render label.
+Depth is float32 metres with `inf` where there is no return.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+from sp_drake.errors import ImageError
+from sp_drake.sim.cameras import Intrinsics
+from sp_drake.sim.labels import category_mask
+from sp_drake.vocabulary import check_object_category, valid_receptacles
+
+UPWARD_TILT_DEG = 25.0
+
+
+def _check_labels(labels: np.ndarray, what: str) -> np.ndarray:
+    labels = np.asarray(labels)
+    if labels.ndim != 2 or not np.issubdtype(labels.dtype, np.integer):
+        raise ImageError(f"{what}: expected an H x W integer label image, got "
+                         f"{labels.dtype} {labels.shape}")
+    return labels
+
+
+def _check_depth(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    depth = np.asarray(depth)
+    if depth.shape != (intrinsics.height, intrinsics.width) or not np.issubdtype(
+            depth.dtype, np.floating):
+        raise ImageError(f"depth: expected float {intrinsics.height}x{intrinsics.width} "
+                         f"metres, got {depth.dtype} {depth.shape}")
+    if np.isnan(depth).any():
+        raise ImageError("depth contains NaN; use inf for pixels with no return")
+    return depth
+
+
+def instance_map(labels: np.ndarray, categories) -> np.ndarray:
+    """int32 map keeping the labels of pixels whose category is in `categories`."""
+    labels = _check_labels(labels, "labels")
+    keep = category_mask(labels, list(categories))
+    return np.where(keep, labels, 0).astype(np.int32)
+
+
+def target_regions(labels_with_objects: np.ndarray, category: str) -> np.ndarray:
+    """Where the instances of `category` are visible in the with-object render."""
+    return instance_map(labels_with_objects, [check_object_category(category)])
+
+
+def receptacle_regions(labels: np.ndarray, category: str) -> np.ndarray:
+    """The receptacles valid for `category` (evaluation table) in a render."""
+    return instance_map(labels, valid_receptacles(category))
+
+
+def backproject(depth: np.ndarray, intrinsics: Intrinsics, X_WC: RigidTransform) -> np.ndarray:
+    """World points (H, W, 3) of every pixel; NaN where the depth has no return."""
+    depth = _check_depth(depth, intrinsics)
+    h, w = depth.shape
+    u, v = np.meshgrid(np.arange(w), np.arange(h))
+    z = np.where(np.isfinite(depth) & (depth > 0), depth, np.nan).astype(np.float64)
+    p_C = np.stack([(u - intrinsics.cx) * z / intrinsics.fx,
+                    (v - intrinsics.cy) * z / intrinsics.fy, z], axis=-1)
+    R = X_WC.rotation().matrix()
+    return p_C @ R.T + X_WC.translation()
+
+
+def surface_normals(points_W: np.ndarray, max_jump: float = 0.03) -> np.ndarray:
+    """Unit normals (H, W, 3) from neighbouring world points, facing the camera side
+    that gives +z for floors; NaN at depth discontinuities (steps over `max_jump` m)."""
+    p = points_W
+    right = np.full_like(p, np.nan)
+    down = np.full_like(p, np.nan)
+    right[:, 1:-1] = p[:, 2:] - p[:, :-2]
+    down[1:-1, :] = p[2:, :] - p[:-2, :]
+    for d in (right, down):
+        d[np.linalg.norm(d, axis=-1) > 2 * max_jump] = np.nan
+    n = np.cross(down, right)
+    norm = np.linalg.norm(n, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return n / norm
+
+
+def upward_mask(normals: np.ndarray, max_tilt_deg: float = UPWARD_TILT_DEG) -> np.ndarray:
+    """Pixels whose normal is within `max_tilt_deg` of world up."""
+    nz = np.nan_to_num(normals[..., 2], nan=-1.0)
+    return nz >= np.cos(np.radians(max_tilt_deg))
+
+
+def receptacle_surface_regions(labels: np.ndarray, depth: np.ndarray, intrinsics: Intrinsics,
+                               X_WC: RigidTransform, category: str,
+                               max_tilt_deg: float = UPWARD_TILT_DEG) -> np.ndarray:
+    """Upward-facing pixels of the receptacles valid for `category`."""
+    receptacles = receptacle_regions(labels, category)
+    if receptacles.shape != np.shape(depth):
+        raise ImageError(f"labels {receptacles.shape} and depth {np.shape(depth)} differ in size")
+    up = upward_mask(surface_normals(backproject(depth, intrinsics, X_WC)), max_tilt_deg)
+    return np.where(up, receptacles, 0).astype(np.int32)
+
+
+@dataclass
+class GroundTruth:
+    """The masks of one (view, category) sample."""
+
+    category: str
+    target: np.ndarray  # int32 instance map
+    receptacles: np.ndarray  # int32 instance map
+    surfaces: np.ndarray  # int32 instance map
+
+
+def ground_truth(category: str, labels_with_objects: np.ndarray, labels_free: np.ndarray,
+                 depth_free: np.ndarray, intrinsics: Intrinsics,
+                 X_WC: RigidTransform) -> GroundTruth:
+    """All masks for `category`: targets from the with-object render, receptacles and their
+    surfaces from the object-free render (the model's input)."""
+    return GroundTruth(
+        category=check_object_category(category),
+        target=target_regions(labels_with_objects, category),
+        receptacles=receptacle_regions(labels_free, category),
+        surfaces=receptacle_surface_regions(labels_free, depth_free, intrinsics, X_WC, category),
+    )

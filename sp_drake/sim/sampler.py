@@ -1,0 +1,293 @@
+"""The procedural home sampler: a seed and a room type give a plausible, resting scene.
+
+Furniture is laid out first (against walls, free-standing, or relative to another piece,
+as `room_layouts` says), then objects are put on receptacles valid for them following the
+convention table in `placement_rules`. Every pose is checked in 2D (no two footprints
+overlap, everything inside the room) and in height (shelf clearance), so objects rest on
+their surfaces without interpenetrating. The same seed gives the same scene.
+"""
+
+import logging
+import math
+
+import numpy as np
+
+from sp_drake.errors import SceneError
+from sp_drake.sim.footprints import Rect, extent_after_yaw, inside, overlaps, to_world
+from sp_drake.sim.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES, build_receptacle
+from sp_drake.sim.objects import OBJECT_PALETTES, OBJECT_SIZE_RANGES
+from sp_drake.sim.parts import Surface
+from sp_drake.sim.placement_rules import RULES, TRASH_CAN_NEIGHBOURS, PlacementRule
+from sp_drake.sim.room_layouts import ROOM_LAYOUTS, FurnitureSlot
+from sp_drake.sim.scene_spec import (FLOOR, ROOM_TYPES, FurnitureSpec, ObjectSpec, RoomSpec,
+                                     SceneSpec, validate_scene)
+from sp_drake.vocabulary import FLOOR_OBJECTS, valid_receptacles
+
+logger = logging.getLogger(__name__)
+
+FURNITURE_GAP = 0.08  # free space kept between two pieces of furniture (m)
+OBJECT_GAP = 0.01  # between two objects, and between an object and a surface's edge
+WALL_GAP = 0.01  # between a piece's back and the wall
+MAX_ATTEMPTS = 40  # whole-layout retries before giving up
+
+
+class _Retry(Exception):
+    """This layout attempt failed; start over with the next random draw."""
+
+
+def _r(value: float) -> float:
+    return round(float(value), 4)
+
+
+def _draw_size(rng, ranges) -> list[float]:
+    return [_r(rng.uniform(lo, hi)) for lo, hi in ranges]
+
+
+def _draw_colors(rng, palette) -> tuple[list[float], list[float]]:
+    color, accent = palette[int(rng.integers(len(palette)))]
+    jitter = rng.uniform(-0.04, 0.04, size=3)
+    color = [_r(min(1.0, max(0.0, c + j))) for c, j in zip(color, jitter)]
+    return color, [_r(a) for a in accent]
+
+
+def _footprint(f: FurnitureSpec) -> Rect:
+    return Rect(f.xy[0], f.xy[1], f.yaw, f.size[0], f.size[1])
+
+
+class _Layout:
+    """One attempt at a scene: the room, the pieces placed so far and their models."""
+
+    def __init__(self, rng, room_type: str):
+        self.rng = rng
+        self.room_type = room_type
+        layout = ROOM_LAYOUTS[room_type]
+        self.room = RoomSpec(width=_r(rng.uniform(*layout.width)),
+                             depth=_r(rng.uniform(*layout.depth)))
+        self.furniture: list[FurnitureSpec] = []
+        self.models = {}
+        self.objects: list[ObjectSpec] = []
+        self.taken: dict[tuple[str, str, str], set[int]] = {}  # (furniture, surface, cat)
+        self.floor_rects: list[Rect] = []
+        self.surface_rects: dict[tuple[str, str], list[Rect]] = {}
+
+    # ---- furniture ----
+    def fits(self, rect: Rect, *, ignore: str = "") -> bool:
+        if not inside(rect, 0, 0, self.room.width, self.room.depth):
+            return False
+        return not any(overlaps(rect, _footprint(f), FURNITURE_GAP)
+                       for f in self.furniture if f.name != ignore)
+
+    def add_furniture(self, kind: str, where: str) -> bool:
+        rng = self.rng
+        size = _draw_size(rng, RECEPTACLE_SIZE_RANGES[kind])
+        color, accent = _draw_colors(rng, RECEPTACLE_PALETTES[kind])
+        name = f"{kind.replace(' ', '_')}_{sum(f.kind == kind for f in self.furniture) + 1}"
+        for _ in range(30):
+            pose = self._furniture_pose(where, size)
+            if pose is None:
+                return False
+            x, y, yaw = pose
+            rect = Rect(x, y, yaw, size[0], size[1])
+            if self.fits(rect):
+                spec = FurnitureSpec(name=name, kind=kind, xy=[_r(x), _r(y)], yaw=_r(yaw),
+                                     size=size, color=color, accent=accent)
+                self.furniture.append(spec)
+                self.models[name] = build_receptacle(kind, tuple(size), tuple(color),
+                                                     tuple(accent))
+                return True
+        return False
+
+    def _furniture_pose(self, where: str, size):
+        rng, room = self.rng, self.room
+        w, d = size[0], size[1]
+        if where == "wall":
+            wall = int(rng.integers(4))  # 0: y = depth (north), 1: y = 0, 2: x = width, 3: x = 0
+            along = room.width if wall < 2 else room.depth
+            if along < w + 0.1:
+                return None
+            t = rng.uniform(w / 2 + 0.05, along - w / 2 - 0.05)
+            off = d / 2 + WALL_GAP
+            return [(t, room.depth - off, 0.0), (t, off, math.pi),
+                    (room.width - off, t, -math.pi / 2), (off, t, math.pi / 2)][wall]
+        if where == "centre":
+            yaw = float(rng.choice([0.0, math.pi / 2])) + rng.uniform(-0.1, 0.1)
+            m = 0.9
+            if room.width < 2 * m or room.depth < 2 * m:
+                return None
+            return rng.uniform(m, room.width - m), rng.uniform(m, room.depth - m), yaw
+        relation, _, anchor_kind = where.partition(":")
+        anchors = [f for f in self.furniture if f.kind == anchor_kind]
+        if not anchors:
+            return None
+        a = anchors[int(rng.integers(len(anchors)))]
+        aw, ad = a.size[0], a.size[1]
+        if relation == "front_of":
+            gap = rng.uniform(0.35, 0.55)
+            local = (rng.uniform(-0.1, 0.1), -(ad / 2 + gap + d / 2))
+            x, y = to_world(a.xy[0], a.xy[1], a.yaw, local)
+            return x, y, a.yaw
+        if relation == "beside":
+            side = float(rng.choice([-1.0, 1.0]))
+            local = (side * (aw / 2 + 0.06 + w / 2), ad / 2 - d / 2)
+            x, y = to_world(a.xy[0], a.xy[1], a.yaw, local)
+            return x, y, a.yaw
+        raise SceneError(f"unknown furniture placement {where!r} in the room layout table")
+
+    # ---- objects ----
+    def add_object(self, category: str, index: int) -> bool:
+        rng = self.rng
+        size = _draw_size(rng, OBJECT_SIZE_RANGES[category])
+        color, accent = _draw_colors(rng, OBJECT_PALETTES[category])
+        name = f"{category.replace(' ', '_')}_{index}"
+        if category in FLOOR_OBJECTS:
+            placed = self._place_on_floor(category, size)
+        else:
+            placed = self._place_on_receptacle(category, size)
+        if placed is None:
+            return False
+        xyz, yaw, support, surface, size = placed
+        self.objects.append(ObjectSpec(
+            name=name, category=category, xyz=[_r(v) for v in xyz], yaw=_r(yaw),
+            size=size, color=color, accent=accent, support=support, surface=surface))
+        return True
+
+    def _place_on_receptacle(self, category: str, size):
+        valid = set(valid_receptacles(category))
+        candidates = [f for f in self.furniture if f.kind in valid]
+        order = self.rng.permutation(len(candidates))
+        # Row rules (books on shelves) prefer the piece that already holds the row.
+        candidates = sorted((candidates[i] for i in order),
+                            key=lambda f: -self._count_on(f.name, category))
+        for f in candidates:
+            rule = RULES[(category, f.kind)]
+            surfaces = [s for s in self.models[f.name].surfaces if rule.matches(s.name)]
+            surfaces = [surfaces[i] for i in self.rng.permutation(len(surfaces))]
+            if rule.row:
+                surfaces.sort(key=lambda s: -len(self.taken.get((f.name, s.name, category), ())))
+            for surface in surfaces:
+                placed = self._place_on_surface(f, surface, rule, category, size)
+                if placed is not None:
+                    return placed
+        return None
+
+    def _count_on(self, furniture_name: str, category: str) -> int:
+        return sum(o.support == furniture_name and o.category == category for o in self.objects)
+
+    def _place_on_surface(self, f: FurnitureSpec, surface: Surface, rule: PlacementRule,
+                          category: str, size):
+        rng = self.rng
+        size = list(size)
+        if category == "book":
+            size = _book_size(size, upright=rule.upright_book)
+        if size[2] > surface.clearance - 0.02:
+            return None
+        key = (f.name, surface.name, category)
+        taken = self.taken.setdefault(key, set())
+        rects = self.surface_rects.setdefault((f.name, surface.name), [])
+        sw, sd = surface.size
+        for k, (u, v) in enumerate(rule.anchors):
+            if k in taken and not rule.row:
+                continue
+            rel_yaw = (rng.uniform(-math.pi, math.pi) if rule.facing == "random"
+                       else math.radians(rng.uniform(-rule.yaw_jitter_deg, rule.yaw_jitter_deg)))
+            ex, ey = extent_after_yaw(size[0], size[1], rel_yaw)
+            ru = (sw - ex) / 2 - OBJECT_GAP
+            rv = (sd - ey) / 2 - OBJECT_GAP
+            if ru < 0 or rv < 0:
+                return None
+            uu = float(np.clip(u + rng.uniform(-rule.jitter, rule.jitter), -1, 1))
+            vv = float(np.clip(v + rng.uniform(-rule.jitter, rule.jitter), -1, 1))
+            lx = surface.center[0] + uu * ru
+            ly = surface.center[1] + vv * rv
+            if rule.row and rects:
+                # Stand beside the rightmost instance already in the row.
+                last = max(rects, key=lambda r: r.x)
+                lx = last.x + last.w / 2 + OBJECT_GAP / 2 + ex / 2
+                if lx > surface.center[0] + ru + 1e-9:
+                    return None
+            rect = Rect(lx, ly, rel_yaw, size[0], size[1])
+            if any(overlaps(rect, other, OBJECT_GAP) for other in rects):
+                continue
+            rects.append(rect)
+            taken.add(k)
+            x, y = to_world(f.xy[0], f.xy[1], f.yaw, (lx, ly))
+            yaw = math.remainder(f.yaw + rel_yaw, 2 * math.pi)
+            return (x, y, surface.center[2]), yaw, f.name, surface.name, size
+        return None
+
+    def _place_on_floor(self, category: str, size):
+        rng, room = self.rng, self.room
+        r = max(size[0], size[1]) / 2
+        spots = []
+        for f in self.furniture:
+            if f.kind in TRASH_CAN_NEIGHBOURS:
+                for side in (-1.0, 1.0):
+                    local = (side * (f.size[0] / 2 + r + 0.06), f.size[1] / 2 - r)
+                    spots.append(to_world(f.xy[0], f.xy[1], f.yaw, local))
+        m = r + 0.05
+        corners = [(m, m), (room.width - m, m), (m, room.depth - m),
+                   (room.width - m, room.depth - m)]
+        spots = [spots[i] for i in rng.permutation(len(spots))]
+        spots += [corners[i] for i in rng.permutation(4)]
+        for x, y in spots:
+            rect = Rect(x, y, 0.0, 2 * r, 2 * r)
+            if self.fits(rect) and not any(overlaps(rect, o, OBJECT_GAP)
+                                           for o in self.floor_rects):
+                self.floor_rects.append(rect)
+                return (x, y, 0.0), rng.uniform(-math.pi, math.pi), FLOOR, "", list(size)
+        return None
+
+
+def _book_size(size, *, upright: bool) -> list[float]:
+    """Book extents as it rests: sizes are drawn flat (x, y, z = thickness); an upright
+    book stands on its bottom edge, spine to the front."""
+    if not upright:
+        return list(size)
+    w, h, t = size
+    return [t, w, h]
+
+
+def sample_scene(seed: int, room_type: str | None = None) -> SceneSpec:
+    """A scene for `seed` (and a room type, drawn from the seed when None)."""
+    rng = np.random.default_rng(seed)
+    if room_type is None:
+        room_type = ROOM_TYPES[int(rng.integers(len(ROOM_TYPES)))]
+    if room_type not in ROOM_LAYOUTS:
+        raise SceneError(f"unknown room type {room_type!r}; expected one of {ROOM_TYPES}")
+    for attempt in range(MAX_ATTEMPTS):
+        try:
+            return _attempt(rng, room_type, seed)
+        except _Retry as e:
+            logger.debug("seed %d attempt %d: %s", seed, attempt, e)
+    raise SceneError(f"could not lay out a {room_type} for seed {seed} "
+                     f"in {MAX_ATTEMPTS} attempts")
+
+
+def _attempt(rng, room_type: str, seed: int) -> SceneSpec:
+    layout = ROOM_LAYOUTS[room_type]
+    scene = _Layout(rng, room_type)
+    for slot in layout.furniture:
+        _add_slot(scene, slot)
+    counts = {}
+    for category, (lo, hi) in layout.objects.items():
+        counts[category] = int(rng.integers(lo, hi + 1))
+    for category, n in counts.items():
+        for i in range(n):
+            if not scene.add_object(category, i + 1):
+                logger.debug("no room for %s #%d", category, i + 1)
+                break
+    if not scene.objects:
+        raise _Retry("no object could be placed")
+    spec = SceneSpec(seed=int(seed), room_type=room_type, room=scene.room,
+                     furniture=scene.furniture, objects=scene.objects)
+    return validate_scene(spec)
+
+
+def _add_slot(scene: _Layout, slot: FurnitureSlot) -> None:
+    lo, hi = slot.count
+    n = int(scene.rng.integers(lo, hi + 1))
+    for i in range(n):
+        if not scene.add_furniture(slot.kind, slot.where):
+            if i < lo:
+                raise _Retry(f"required {slot.kind} did not fit")
+            return

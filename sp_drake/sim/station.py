@@ -1,0 +1,142 @@
+"""The station diagram: MultibodyPlant (scene + optional Stretch), SceneGraph with
+RenderEngineVtk, and RGB-D + label cameras, with named exported ports.
+
+Exported ports (names are the interface other diagrams wire to):
+- inputs:  ``stretch.desired_state`` (when the robot is present: actuated joint positions
+  then velocities, in `Stretch.actuated_joints` order)
+- outputs: ``stretch.state``, ``plant.state``, ``body_poses``, ``query_object``,
+  ``contact_results``, and for every camera NAME: ``NAME.rgb_image``,
+  ``NAME.depth_image`` (float32 metres), ``NAME.label_image``, ``NAME.body_pose``.
+The head camera is called ``head_camera``; world cameras carry the names their config gives.
+"""
+
+from dataclasses import dataclass, field
+
+from pydrake.geometry import (LightParameter, MakeRenderEngineVtk, MeshcatVisualizer,
+                              MeshcatVisualizerParams, RenderEngineVtkParams, Role)
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.sensors import RgbdSensor
+
+from sp_drake.sim.cameras import CameraSpec, look_from, render_cameras
+from sp_drake.sim.scene_builder import SceneHandles, add_scene
+from sp_drake.sim.scene_spec import SceneSpec
+from sp_drake.sim.stretch import Stretch, StretchConfig, add_stretch
+
+RENDERER = "vtk"
+
+
+@dataclass
+class WorldCamera:
+    """A camera fixed in the world at ``pose`` = [x, y, z, yaw_deg, pitch_deg]."""
+
+    name: str = "scene_camera"
+    pose: list[float] = field(default_factory=lambda: [0.5, 0.5, 1.3, 45.0, -20.0])
+    camera: CameraSpec = field(default_factory=CameraSpec)
+
+
+@dataclass
+class StationConfig:
+    time_step: float = 0.002
+    discrete_contact_approximation: str = "sap"
+    with_robot: bool = True
+    stretch: StretchConfig = field(default_factory=StretchConfig)
+    # Stretch head camera (upright portrait image, D435 colour field of view).
+    head_camera: CameraSpec = field(
+        default_factory=lambda: CameraSpec(width=480, height=640, fov_y_deg=69.0))
+    with_head_camera: bool = True
+    world_cameras: list[WorldCamera] = field(default_factory=list)
+
+
+@dataclass
+class Station:
+    """The built diagram and the handles a user needs to drive it."""
+
+    diagram: object
+    plant: object
+    scene_graph: object
+    scene: SceneHandles
+    stretch: Stretch | None
+    sensors: dict[str, RgbdSensor]
+
+
+def render_params() -> RenderEngineVtkParams:
+    """Headless VTK (the GL engine does not run without a display): a sun-like light from
+    above so top faces read brighter than sides, plus a weak headlight."""
+    return RenderEngineVtkParams(
+        default_clear_color=[0.9, 0.9, 0.9],
+        lights=[
+            LightParameter(type="directional", frame="world", direction=[0.3, 0.2, -1.0],
+                           intensity=0.9),
+            LightParameter(type="directional", frame="camera", direction=[0.0, 0.0, 1.0],
+                           intensity=0.45),
+        ])
+
+
+def _add_sensor(builder, scene_graph, plant, name: str, parent_frame_id, X_PB, spec):
+    color, depth = render_cameras(spec, RENDERER)
+    sensor = builder.AddSystem(RgbdSensor(parent_id=parent_frame_id, X_PB=X_PB,
+                                          color_camera=color, depth_camera=depth))
+    sensor.set_name(name)
+    builder.Connect(scene_graph.get_query_output_port(), sensor.query_object_input_port())
+    builder.ExportOutput(sensor.color_image_output_port(), f"{name}.rgb_image")
+    builder.ExportOutput(sensor.depth_image_32F_output_port(), f"{name}.depth_image")
+    builder.ExportOutput(sensor.label_image_output_port(), f"{name}.label_image")
+    builder.ExportOutput(sensor.body_pose_in_world_output_port(), f"{name}.body_pose")
+    return sensor
+
+
+def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
+                  meshcat=None) -> Station:
+    """Build the station for `scene`; with `meshcat`, the illustration geometry is shown."""
+    config = config or StationConfig()
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=config.time_step,
+                             discrete_contact_approximation=config.discrete_contact_approximation),
+        builder)
+    scene_handles = add_scene(plant, scene)
+    stretch = add_stretch(plant, config=config.stretch) if config.with_robot else None
+    plant.Finalize()
+    if stretch is not None:
+        stretch.finalize(plant, scene_graph)
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_params()))
+
+    sensors = {}
+    if stretch is not None and config.with_head_camera:
+        frame = stretch.head_camera_frame(plant)
+        X_PB = frame.GetFixedPoseInBodyFrame() @ stretch.upright_camera_pose()
+        sensors["head_camera"] = _add_sensor(
+            builder, scene_graph, plant, "head_camera",
+            plant.GetBodyFrameIdOrThrow(frame.body().index()), X_PB, config.head_camera)
+    for cam in config.world_cameras:
+        sensors[cam.name] = _add_sensor(builder, scene_graph, plant, cam.name,
+                                        scene_graph.world_frame_id(), look_from(*cam.pose),
+                                        cam.camera)
+
+    if stretch is not None:
+        builder.ExportInput(plant.get_desired_state_input_port(stretch.model_instance),
+                            "stretch.desired_state")
+        builder.ExportOutput(plant.get_state_output_port(stretch.model_instance),
+                             "stretch.state")
+    builder.ExportOutput(plant.get_state_output_port(), "plant.state")
+    builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
+    builder.ExportOutput(scene_graph.get_query_output_port(), "query_object")
+    builder.ExportOutput(plant.get_contact_results_output_port(), "contact_results")
+    if meshcat is not None:
+        MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat,
+                                       MeshcatVisualizerParams(role=Role.kIllustration))
+    diagram = builder.Build()
+    diagram.set_name("sp_drake_station")
+    return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, scene=scene_handles,
+                   stretch=stretch, sensors=sensors)
+
+
+def default_stretch_state(station: Station):
+    """Desired state that holds the robot at its configured initial pose."""
+    return station.stretch.desired_state(station.stretch.config.initial_positions)
+
+
+__all__ = ["RigidTransform", "Station", "StationConfig", "WorldCamera", "build_station",
+           "render_params", "default_stretch_state"]

@@ -1,0 +1,52 @@
+import pytest
+
+from sp_drake.errors import SceneError
+from sp_drake.sim.scene_spec import (FurnitureSpec, ObjectSpec, SceneSpec, load_scene,
+                                     save_scene, scene_from_yaml, scene_to_yaml)
+
+
+def _scene() -> SceneSpec:
+    return SceneSpec(
+        furniture=[FurnitureSpec(name="table_1", kind="table", xy=[2.0, 2.0])],
+        objects=[ObjectSpec(name="vase_1", category="vase", xyz=[2.0, 2.0, 0.75],
+                            support="table_1", surface="top")])
+
+
+def test_round_trip(tmp_path):
+    path = save_scene(_scene(), tmp_path / "s.yaml")
+    assert load_scene(path) == _scene()
+
+
+@pytest.mark.parametrize("text, message", [
+    ("room: [1, 2", "not valid YAML"),
+    ("- 1\n- 2\n", "expected a YAML mapping"),
+    ("rooms: {}\n", "does not match the scene schema"),
+    ("room: {width: wide}\n", "does not match the scene schema"),
+    ("room: {width: -1}\n", "must be positive"),
+    ("room_type: garage\n", "unknown room_type"),
+    ("furniture: [{name: a, kind: throne, xy: [1, 1]}]\n", "unknown kind 'throne'"),
+    ("furniture: [{name: a, kind: table, xy: [9, 1]}]\n", "outside the room"),
+    ("furniture: [{name: a, kind: table, xy: [1, 1]}, {name: a, kind: bed, xy: [2, 2]}]\n",
+     "name must be unique"),
+    ("objects: [{name: o, category: unicorn}]\n", "unknown category 'unicorn'"),
+    ("objects: [{name: o, category: vase, xyz: [1, 1, 0], support: table_9}]\n",
+     "support 'table_9'"),
+    ("objects: [{name: o, category: vase, xyz: [1, 1, .nan]}]\n", "finite"),
+    ("version: 7\n", "version 7 is not supported"),
+])
+def test_bad_yaml_is_rejected_clearly(text, message):
+    with pytest.raises(SceneError, match=message):
+        scene_from_yaml(text, source="bad.yaml")
+
+
+def test_missing_file_and_failed_save_keep_existing(tmp_path):
+    with pytest.raises(SceneError, match="cannot read scene file"):
+        load_scene(tmp_path / "nope.yaml")
+    path = save_scene(_scene(), tmp_path / "s.yaml")
+    before = path.read_text()
+    broken = _scene()
+    broken.furniture[0].kind = "throne"
+    with pytest.raises(SceneError):
+        save_scene(broken, path)
+    assert path.read_text() == before
+    assert scene_to_yaml(_scene()) == before
