@@ -71,16 +71,20 @@ def backproject(depth: np.ndarray, intrinsics: Intrinsics, X_WC: RigidTransform)
     return p_C @ R.T + X_WC.translation()
 
 
-def surface_normals(points_W: np.ndarray, max_jump: float = 0.03) -> np.ndarray:
-    """Unit normals (H, W, 3) from neighbouring world points, facing the camera side
-    that gives +z for floors; NaN at depth discontinuities (steps over `max_jump` m)."""
+def surface_normals(points_W: np.ndarray, depth: np.ndarray,
+                    max_relative_jump: float = 0.15) -> np.ndarray:
+    """Unit normals (H, W, 3) from neighbouring world points, oriented towards the camera
+    (a floor gives +z); NaN at depth discontinuities, where the two neighbours' depths
+    differ by more than `max_relative_jump` of the pixel's own depth."""
     p = points_W
+    z = np.where(np.isfinite(depth), depth, np.nan).astype(np.float64)
     right = np.full_like(p, np.nan)
     down = np.full_like(p, np.nan)
     right[:, 1:-1] = p[:, 2:] - p[:, :-2]
     down[1:-1, :] = p[2:, :] - p[:-2, :]
-    for d in (right, down):
-        d[np.linalg.norm(d, axis=-1) > 2 * max_jump] = np.nan
+    with np.errstate(invalid="ignore"):
+        right[:, 1:-1][np.abs(z[:, 2:] - z[:, :-2]) > max_relative_jump * z[:, 1:-1]] = np.nan
+        down[1:-1, :][np.abs(z[2:, :] - z[:-2, :]) > max_relative_jump * z[1:-1, :]] = np.nan
     n = np.cross(down, right)
     norm = np.linalg.norm(n, axis=-1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -100,7 +104,8 @@ def receptacle_surface_regions(labels: np.ndarray, depth: np.ndarray, intrinsics
     receptacles = receptacle_regions(labels, category)
     if receptacles.shape != np.shape(depth):
         raise ImageError(f"labels {receptacles.shape} and depth {np.shape(depth)} differ in size")
-    up = upward_mask(surface_normals(backproject(depth, intrinsics, X_WC)), max_tilt_deg)
+    points = backproject(depth, intrinsics, X_WC)
+    up = upward_mask(surface_normals(points, depth), max_tilt_deg)
     return np.where(up, receptacles, 0).astype(np.int32)
 
 
