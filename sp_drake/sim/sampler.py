@@ -21,7 +21,7 @@ from sp_drake.sim.placement_rules import RULES, TRASH_CAN_NEIGHBOURS, PlacementR
 from sp_drake.sim.room_layouts import ROOM_LAYOUTS, FurnitureSlot
 from sp_drake.sim.scene_spec import (FLOOR, ROOM_TYPES, FurnitureSpec, ObjectSpec, RoomSpec,
                                      SceneSpec, validate_scene)
-from sp_drake.vocabulary import FLOOR_OBJECTS, valid_receptacles
+from sp_drake.vocabulary import FLOOR_OBJECTS, check_object_category, valid_receptacles
 
 logger = logging.getLogger(__name__)
 
@@ -57,14 +57,16 @@ def _footprint(f: FurnitureSpec) -> Rect:
 class _Layout:
     """One attempt at a scene: the room, the pieces placed so far and their models."""
 
-    def __init__(self, rng, room_type: str):
+    def __init__(self, rng, room_type: str, room: RoomSpec | None = None,
+                 furniture: list[FurnitureSpec] = ()):
         self.rng = rng
         self.room_type = room_type
         layout = ROOM_LAYOUTS[room_type]
-        self.room = RoomSpec(width=_r(rng.uniform(*layout.width)),
-                             depth=_r(rng.uniform(*layout.depth)))
-        self.furniture: list[FurnitureSpec] = []
-        self.models = {}
+        self.room = room or RoomSpec(width=_r(rng.uniform(*layout.width)),
+                                     depth=_r(rng.uniform(*layout.depth)))
+        self.furniture: list[FurnitureSpec] = list(furniture)
+        self.models = {f.name: build_receptacle(f.kind, tuple(f.size), tuple(f.color),
+                                                tuple(f.accent)) for f in self.furniture}
         self.objects: list[ObjectSpec] = []
         self.taken: dict[tuple[str, str, str], set[int]] = {}  # (furniture, surface, cat)
         self.floor_rects: list[Rect] = []
@@ -128,7 +130,7 @@ class _Layout:
             return x, y, a.yaw
         if relation == "beside":
             side = float(rng.choice([-1.0, 1.0]))
-            local = (side * (aw / 2 + 0.06 + w / 2), ad / 2 - d / 2)
+            local = (side * (aw / 2 + FURNITURE_GAP + 0.02 + w / 2), ad / 2 - d / 2)
             x, y = to_world(a.xy[0], a.xy[1], a.yaw, local)
             return x, y, a.yaw
         raise SceneError(f"unknown furniture placement {where!r} in the room layout table")
@@ -202,7 +204,7 @@ class _Layout:
             if rule.row and rects:
                 # Stand beside the rightmost instance already in the row.
                 last = max(rects, key=lambda r: r.x)
-                lx = last.x + last.w / 2 + OBJECT_GAP / 2 + ex / 2
+                lx = last.x + last.w / 2 + 1.2 * OBJECT_GAP + ex / 2
                 if lx > surface.center[0] + ru + 1e-9:
                     return None
             rect = Rect(lx, ly, rel_yaw, size[0], size[1])
@@ -217,7 +219,7 @@ class _Layout:
 
     def _place_on_floor(self, category: str, size):
         rng, room = self.rng, self.room
-        r = max(size[0], size[1]) / 2
+        r = math.hypot(size[0], size[1]) / 2  # circumscribed: any yaw fits
         spots = []
         for f in self.furniture:
             if f.kind in TRASH_CAN_NEIGHBOURS:
@@ -268,19 +270,34 @@ def _attempt(rng, room_type: str, seed: int) -> SceneSpec:
     scene = _Layout(rng, room_type)
     for slot in layout.furniture:
         _add_slot(scene, slot)
-    counts = {}
-    for category, (lo, hi) in layout.objects.items():
-        counts[category] = int(rng.integers(lo, hi + 1))
-    for category, n in counts.items():
-        for i in range(n):
-            if not scene.add_object(category, i + 1):
-                logger.debug("no room for %s #%d", category, i + 1)
-                break
+    counts = {c: int(rng.integers(lo, hi + 1)) for c, (lo, hi) in layout.objects.items()}
+    _add_objects(scene, counts)
     if not scene.objects:
         raise _Retry("no object could be placed")
     spec = SceneSpec(seed=int(seed), room_type=room_type, room=scene.room,
                      furniture=scene.furniture, objects=scene.objects)
     return validate_scene(spec)
+
+
+def _add_objects(scene: _Layout, counts: dict[str, int]) -> None:
+    for category, n in counts.items():
+        for i in range(n):
+            if not scene.add_object(category, i + 1):
+                logger.debug("no room for %s #%d", category, i + 1)
+                break
+
+
+def populate(scene: SceneSpec, counts: dict[str, int], seed: int) -> SceneSpec:
+    """A copy of `scene` with its objects replaced by `counts` new ones on its furniture,
+    placed by the same conventions (e.g. to put objects into a hand-made room)."""
+    validate_scene(scene)
+    for category in counts:
+        check_object_category(category)
+    layout = _Layout(np.random.default_rng(seed), scene.room_type, scene.room, scene.furniture)
+    _add_objects(layout, counts)
+    return validate_scene(SceneSpec(seed=int(seed), room_type=scene.room_type,
+                                    room=scene.room, furniture=list(scene.furniture),
+                                    objects=layout.objects))
 
 
 def _add_slot(scene: _Layout, slot: FurnitureSlot) -> None:
