@@ -88,7 +88,7 @@ def add_scene(plant, spec: SceneSpec, *, name: str = "scene") -> SceneHandles:
         model = build_object(o.category, tuple(o.size), tuple(o.color), tuple(o.accent))
         body = plant.AddRigidBody(o.name, instance, spatial_inertia(model))
         add_parts(plant, body, model.parts, label=labels[o.name], name=f"{name}/{o.name}")
-        plant.SetDefaultFreeBodyPose(body, _pose(o.xyz, o.yaw))
+        plant.SetDefaultFloatingBaseBodyPose(body, _pose(o.xyz, o.yaw))
         handles.bodies[o.name] = body
         handles.object_names.append(o.name)
         handles.categories[o.name] = o.category
