@@ -71,20 +71,39 @@ def backproject(depth: np.ndarray, intrinsics: Intrinsics, X_WC: RigidTransform)
     return p_C @ R.T + X_WC.translation()
 
 
-def surface_normals(points_W: np.ndarray, depth: np.ndarray,
-                    max_relative_jump: float = 0.15) -> np.ndarray:
-    """Unit normals (H, W, 3) from neighbouring world points, oriented towards the camera
-    (a floor gives +z); NaN at depth discontinuities, where the two neighbours' depths
-    differ by more than `max_relative_jump` of the pixel's own depth."""
-    p = points_W
-    z = np.where(np.isfinite(depth), depth, np.nan).astype(np.float64)
-    right = np.full_like(p, np.nan)
-    down = np.full_like(p, np.nan)
-    right[:, 1:-1] = p[:, 2:] - p[:, :-2]
-    down[1:-1, :] = p[2:, :] - p[:-2, :]
+def _tangent(points: np.ndarray, depth: np.ndarray, axis: int, max_jump: float) -> np.ndarray:
+    """Difference to the neighbour (along `axis`) on the same surface: of the forward and
+    backward neighbours, the one nearer in depth, if within `max_jump` of the depth."""
+    fwd = np.full_like(points, np.nan)
+    bwd = np.full_like(points, np.nan)
+    jf = np.full(depth.shape, np.inf)
+    jb = np.full(depth.shape, np.inf)
+    lo = [slice(None)] * 2
+    hi = [slice(None)] * 2
+    lo[axis], hi[axis] = slice(None, -1), slice(1, None)
+    lo, hi = tuple(lo), tuple(hi)
+    fwd[lo] = points[hi] - points[lo]
+    bwd[hi] = points[hi] - points[lo]
     with np.errstate(invalid="ignore"):
-        right[:, 1:-1][np.abs(z[:, 2:] - z[:, :-2]) > max_relative_jump * z[:, 1:-1]] = np.nan
-        down[1:-1, :][np.abs(z[2:, :] - z[:-2, :]) > max_relative_jump * z[1:-1, :]] = np.nan
+        jf[lo] = np.abs(depth[hi] - depth[lo])
+        jb[hi] = np.abs(depth[hi] - depth[lo])
+    jf, jb = np.nan_to_num(jf, nan=np.inf), np.nan_to_num(jb, nan=np.inf)
+    t = np.where((jf <= jb)[..., None], fwd, bwd)
+    with np.errstate(invalid="ignore"):
+        too_far = ~(np.minimum(jf, jb) <= max_jump * depth)
+    t[too_far] = np.nan
+    return t
+
+
+def surface_normals(points_W: np.ndarray, depth: np.ndarray,
+                    max_relative_jump: float = 0.05) -> np.ndarray:
+    """Unit normals (H, W, 3) from neighbouring world points, oriented towards the camera
+    (a floor gives +z). Each pixel pairs with the neighbour on its own surface (depth step
+    within `max_relative_jump` of its depth), so edges keep their normals; NaN where no
+    neighbour qualifies."""
+    z = np.where(np.isfinite(depth) & (depth > 0), depth, np.nan).astype(np.float64)
+    right = _tangent(points_W, z, 1, max_relative_jump)
+    down = _tangent(points_W, z, 0, max_relative_jump)
     n = np.cross(down, right)
     norm = np.linalg.norm(n, axis=-1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -1,0 +1,22 @@
+"""Free floor spots of a scene: where a camera or the robot can stand."""
+
+import numpy as np
+
+from sp_drake.sim.footprints import Rect, overlaps
+from sp_drake.sim.scene_spec import SceneSpec
+
+
+def free_spots(scene: SceneSpec, *, clearance: float = 0.35, step: float = 0.2,
+               include_objects: bool = True) -> list[tuple[float, float]]:
+    """Grid points at least `clearance` from the walls, furniture and (floor) objects."""
+    rects = [Rect(f.xy[0], f.xy[1], f.yaw, f.size[0], f.size[1]) for f in scene.furniture]
+    if include_objects:
+        rects += [Rect(o.xyz[0], o.xyz[1], o.yaw, o.size[0], o.size[1])
+                  for o in scene.objects if o.support == "floor"]
+    spots = []
+    for x in np.arange(clearance, scene.room.width - clearance + 1e-9, step):
+        for y in np.arange(clearance, scene.room.depth - clearance + 1e-9, step):
+            probe = Rect(float(x), float(y), 0.0, 1e-3, 1e-3)
+            if not any(overlaps(probe, r, 2 * clearance) for r in rects):
+                spots.append((float(x), float(y)))
+    return spots
