@@ -3,13 +3,19 @@
 A model is a list of `Part`s in the model's own frame (origin at the centre of its
 footprint on the floor / on its support, z up) plus the `Surface`s where things can be
 put. `add_parts` turns the parts into visual, collision and perception geometry of one
-body, with the body's render label.
+body, with the body's render label; `spatial_inertia` gives that body its mass properties.
+
+Collision parts get compliant hydroelastic properties: under Drake's default
+"hydroelastic_with_fallback" model, box-on-box point contact rests ~4-8 mm deep and on a
+single point, while hydroelastic contact rests flat to well under a millimetre. Geometry
+without hydroelastic properties (e.g. robot meshes) still falls back to point contact.
 """
 
 from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import (
+    AddCompliantHydroelasticProperties,
     AddContactMaterial,
     Box,
     Cylinder,
@@ -24,6 +30,9 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import CoulombFriction
+from pydrake.multibody.tree import SpatialInertia, UnitInertia
+
+from sp_drake.errors import SceneError
 
 SHAPES = ("box", "cylinder", "sphere", "ellipsoid")
 
@@ -31,7 +40,9 @@ SHAPES = ("box", "cylinder", "sphere", "ellipsoid")
 @dataclass(frozen=True)
 class Part:
     """One primitive. `size`: box (x, y, z); cylinder (radius, length along z);
-    sphere (radius,); ellipsoid (a, b, c). `xyz`/`rpy` place it in the model frame."""
+    sphere (radius,); ellipsoid (a, b, c). `xyz`/`rpy` place it in the model frame.
+    `density` is relative to the model's other parts: a hollow lamp shade or light
+    foliage weighs less than a solid base (see `spatial_inertia`)."""
 
     shape: str
     size: tuple[float, ...]
@@ -39,6 +50,7 @@ class Part:
     rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
     rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
     collision: bool = True
+    density: float = 1.0
 
     def pose(self) -> RigidTransform:
         return RigidTransform(RollPitchYaw(*self.rpy), np.asarray(self.xyz, float))
@@ -54,6 +66,52 @@ class Part:
         if self.shape == "ellipsoid":
             return Ellipsoid(*s)
         raise ValueError(f"unknown part shape {self.shape!r}; expected one of {SHAPES}")
+
+    def half_extents(self) -> np.ndarray:
+        """Half-size of the part's axis-aligned bounding box in the model frame."""
+        R = np.abs(self.pose().rotation().matrix())
+        s = self.size
+        if self.shape == "box":
+            return R @ (np.asarray(s, float) / 2)
+        if self.shape == "cylinder":
+            axis = R[:, 2]
+            return s[0] * np.sqrt(np.clip(1.0 - axis**2, 0.0, 1.0)) + s[1] / 2 * axis
+        if self.shape == "sphere":
+            return np.full(3, float(s[0]))
+        return np.sqrt((R**2) @ (np.asarray(s, float) ** 2))
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) corners of the part's axis-aligned bounding box."""
+        c, e = np.asarray(self.xyz, float), self.half_extents()
+        return c - e, c + e
+
+    def volume(self) -> float:
+        s = self.size
+        if self.shape == "box":
+            return float(s[0] * s[1] * s[2])
+        if self.shape == "cylinder":
+            return float(np.pi * s[0] ** 2 * s[1])
+        if self.shape == "sphere":
+            return float(4.0 / 3.0 * np.pi * s[0] ** 3)
+        return float(4.0 / 3.0 * np.pi * s[0] * s[1] * s[2])
+
+    def unit_inertia(self) -> UnitInertia:
+        """Unit inertia of the solid part about its own origin, in its own frame."""
+        s = self.size
+        if self.shape == "box":
+            return UnitInertia.SolidBox(*s)
+        if self.shape == "cylinder":
+            return UnitInertia.SolidCylinder(s[0], s[1], [0.0, 0.0, 1.0])
+        if self.shape == "sphere":
+            return UnitInertia.SolidSphere(s[0])
+        return UnitInertia.SolidEllipsoid(*s)
+
+    def resolution_hint(self) -> float:
+        """Tessellation size for a compliant hydroelastic mesh: about half the part's
+        smallest radius, so small round parts stay round and big ones stay cheap."""
+        if self.shape == "box":
+            return 0.05  # boxes are not tessellated by the hint
+        return float(np.clip(0.5 * min(self.size), 0.005, 0.05))
 
 
 @dataclass(frozen=True)
@@ -81,6 +139,59 @@ class Model:
     mass: float = 1.0
 
 
+def box_between(lo, hi, rgba, collision: bool = True) -> Part:
+    """An axis-aligned box spanning the corners `lo` and `hi`: furniture reads as bounds."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    return Part("box", tuple(hi - lo), tuple((lo + hi) / 2), rgba=rgba, collision=collision)
+
+
+def cylinder_between(x: float, y: float, z0: float, z1: float, radius: float, rgba,
+                     collision: bool = True) -> Part:
+    """An upright cylinder of `radius` at (x, y) from height z0 to z1."""
+    return Part("cylinder", (radius, z1 - z0), (x, y, (z0 + z1) / 2), rgba=rgba,
+                collision=collision)
+
+
+def check_size(what: str, size) -> tuple[float, float, float]:
+    """`size` as three positive finite floats, or SceneError naming `what`."""
+    try:
+        values = tuple(float(v) for v in size)
+    except (TypeError, ValueError):
+        raise SceneError(f"{what}: size {size!r} must be three numbers (x, y, z) in metres")
+    if len(values) != 3 or not all(np.isfinite(v) and v > 0 for v in values):
+        raise SceneError(f"{what}: size {size!r} must be three positive finite metres (x, y, z)")
+    return values
+
+
+def check_color(what: str, color) -> tuple[float, float, float]:
+    """`color` as an RGB triple in [0, 1], or SceneError naming `what`."""
+    try:
+        values = tuple(float(v) for v in color)
+    except (TypeError, ValueError):
+        raise SceneError(f"{what}: colour {color!r} must be three numbers in [0, 1]")
+    if len(values) != 3 or not all(0.0 <= v <= 1.0 for v in values):
+        raise SceneError(f"{what}: colour {color!r} must be three numbers in [0, 1]")
+    return values
+
+
+def spatial_inertia(model: Model) -> SpatialInertia:
+    """Mass properties of `model` about its origin, in its frame: every part a solid of
+    uniform (relative) `density`, scaled so the total is `model.mass` (overlaps count
+    twice, which is close enough for welded furniture and small rigid objects)."""
+    if not model.mass > 0:
+        raise SceneError(f"model mass must be positive, got {model.mass!r}")
+    weights = [part.density * part.volume() for part in model.parts]
+    if not all(w >= 0 for w in weights) or not sum(weights) > 0:
+        raise SceneError("model parts need non-negative densities and some positive volume")
+    M = SpatialInertia.Zero()
+    for part, weight in zip(model.parts, weights):
+        X = part.pose()
+        m = model.mass * weight / sum(weights)
+        M_part = SpatialInertia(m, np.zeros(3), part.unit_inertia())
+        M += M_part.ReExpress(X.rotation()).Shift(-X.translation())
+    return M
+
+
 def rgba_tuple(color, alpha: float = 1.0) -> tuple[float, float, float, float]:
     c = tuple(float(v) for v in color)
     return c + (alpha,) if len(c) == 3 else c
@@ -100,9 +211,10 @@ def visual_instance(shape, pose: RigidTransform, name: str, rgba, label: int) ->
 
 
 def add_parts(plant, body, parts: list[Part], *, label: int, name: str,
-              friction: float = 0.6) -> None:
+              friction: float = 0.6, hydroelastic_modulus: float = 1e7) -> None:
     """Register every part of a model on `body`: illustration + perception (render label
-    `label`), and proximity for the parts with `collision`."""
+    `label`), and proximity (friction + compliant hydroelastic) for the parts with
+    `collision`."""
     friction_model = CoulombFriction(friction, friction)
     for i, part in enumerate(parts):
         shape = part.drake_shape()
@@ -113,4 +225,20 @@ def add_parts(plant, body, parts: list[Part], *, label: int, name: str,
         if part.collision:
             props = ProximityProperties()
             AddContactMaterial(friction=friction_model, properties=props)
+            AddCompliantHydroelasticProperties(part.resolution_hint(), hydroelastic_modulus,
+                                               props)
             plant.RegisterCollisionGeometry(body, pose, shape, part_name + "/collision", props)
+
+
+def add_model_body(plant, model: Model, *, name: str, label: int, model_instance=None,
+                   X_WM: RigidTransform | None = None):
+    """Add `model` to `plant` as one rigid body (mass properties from `spatial_inertia`,
+    geometry from `add_parts`); with `X_WM` the body is welded to the world there."""
+    if model_instance is None:
+        body = plant.AddRigidBody(name, spatial_inertia(model))
+    else:
+        body = plant.AddRigidBody(name, model_instance, spatial_inertia(model))
+    add_parts(plant, body, model.parts, label=label, name=name)
+    if X_WM is not None:
+        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WM)
+    return body

@@ -10,11 +10,10 @@ Exported ports (names are the interface other diagrams wire to):
 The head camera is called ``head_camera``; world cameras carry the names their config gives.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from pydrake.geometry import (LightParameter, MakeRenderEngineVtk, MeshcatVisualizer,
                               MeshcatVisualizerParams, RenderEngineVtkParams, Role)
-from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import RgbdSensor
@@ -22,7 +21,8 @@ from pydrake.systems.sensors import RgbdSensor
 from sp_drake.sim.cameras import CameraSpec, look_from, render_cameras
 from sp_drake.sim.scene_builder import SceneHandles, add_scene
 from sp_drake.sim.scene_spec import SceneSpec
-from sp_drake.sim.stretch import Stretch, StretchConfig, add_stretch
+from sp_drake.sim.stretch import (HEAD_CAMERA, Stretch, StretchConfig, add_stretch,
+                                  head_camera_mount)
 
 RENDERER = "vtk"
 
@@ -43,8 +43,7 @@ class StationConfig:
     with_robot: bool = True
     stretch: StretchConfig = field(default_factory=StretchConfig)
     # Stretch head camera (upright portrait image, D435 colour field of view).
-    head_camera: CameraSpec = field(
-        default_factory=lambda: CameraSpec(width=480, height=640, fov_y_deg=69.0))
+    head_camera: CameraSpec = field(default_factory=lambda: replace(HEAD_CAMERA))
     with_head_camera: bool = True
     world_cameras: list[WorldCamera] = field(default_factory=list)
 
@@ -63,18 +62,18 @@ class Station:
 
 def render_params() -> RenderEngineVtkParams:
     """Headless VTK (the GL engine does not run without a display): a sun-like light from
-    above so top faces read brighter than sides, plus a weak headlight."""
+    above so top faces read brighter than sides, plus a headlight so walls facing the camera are not dark."""
     return RenderEngineVtkParams(
         default_clear_color=[0.9, 0.9, 0.9],
         lights=[
             LightParameter(type="directional", frame="world", direction=[0.3, 0.2, -1.0],
-                           intensity=0.9),
+                           intensity=0.7),
             LightParameter(type="directional", frame="camera", direction=[0.0, 0.0, 1.0],
-                           intensity=0.45),
+                           intensity=0.65),
         ])
 
 
-def _add_sensor(builder, scene_graph, plant, name: str, parent_frame_id, X_PB, spec):
+def _add_sensor(builder, scene_graph, name: str, parent_frame_id, X_PB, spec):
     color, depth = render_cameras(spec, RENDERER)
     sensor = builder.AddSystem(RgbdSensor(parent_id=parent_frame_id, X_PB=X_PB,
                                           color_camera=color, depth_camera=depth))
@@ -97,28 +96,25 @@ def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
                              discrete_contact_approximation=config.discrete_contact_approximation),
         builder)
     scene_handles = add_scene(plant, scene)
-    stretch = add_stretch(plant, config=config.stretch) if config.with_robot else None
+    stretch = (add_stretch(plant, scene_graph, config=config.stretch) if config.with_robot
+               else None)
     plant.Finalize()
-    if stretch is not None:
-        stretch.finalize(plant, scene_graph)
     scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_params()))
 
     sensors = {}
     if stretch is not None and config.with_head_camera:
-        frame = stretch.head_camera_frame(plant)
-        X_PB = frame.GetFixedPoseInBodyFrame() @ stretch.upright_camera_pose()
-        sensors["head_camera"] = _add_sensor(
-            builder, scene_graph, plant, "head_camera",
-            plant.GetBodyFrameIdOrThrow(frame.body().index()), X_PB, config.head_camera)
+        parent_id, X_PB = head_camera_mount(plant, stretch)
+        sensors["head_camera"] = _add_sensor(builder, scene_graph, "head_camera",
+                                             parent_id, X_PB, config.head_camera)
     for cam in config.world_cameras:
-        sensors[cam.name] = _add_sensor(builder, scene_graph, plant, cam.name,
+        sensors[cam.name] = _add_sensor(builder, scene_graph, cam.name,
                                         scene_graph.world_frame_id(), look_from(*cam.pose),
                                         cam.camera)
 
     if stretch is not None:
-        builder.ExportInput(plant.get_desired_state_input_port(stretch.model_instance),
+        builder.ExportInput(plant.get_desired_state_input_port(stretch.model),
                             "stretch.desired_state")
-        builder.ExportOutput(plant.get_state_output_port(stretch.model_instance),
+        builder.ExportOutput(plant.get_state_output_port(stretch.model),
                              "stretch.state")
     builder.ExportOutput(plant.get_state_output_port(), "plant.state")
     builder.ExportOutput(plant.get_body_poses_output_port(), "body_poses")
@@ -131,12 +127,3 @@ def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
     diagram.set_name("sp_drake_station")
     return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, scene=scene_handles,
                    stretch=stretch, sensors=sensors)
-
-
-def default_stretch_state(station: Station):
-    """Desired state that holds the robot at its configured initial pose."""
-    return station.stretch.desired_state(station.stretch.config.initial_positions)
-
-
-__all__ = ["RigidTransform", "Station", "StationConfig", "WorldCamera", "build_station",
-           "render_params", "default_stretch_state"]

@@ -1,0 +1,112 @@
+"""Render throughput: colour + depth + label frames per second in a sampled living room
+with the Stretch in view, at 640x480 and 320x240 (world camera) and for the upright
+360x640 head camera. Writes benchmarks/results/render.json.
+
+    .venv/bin/python benchmarks/render.py [--frames 30]
+"""
+
+import argparse
+import json
+import math
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.math import RigidTransform
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from machine import machine_info  # noqa: E402
+
+from sp_drake.sim.cameras import CameraSpec, look_at  # noqa: E402
+from sp_drake.sim.free_space import free_spots  # noqa: E402
+from sp_drake.sim.labels import encode_label  # noqa: E402
+from sp_drake.sim.sampler import sample_scene  # noqa: E402
+from sp_drake.sim.station import StationConfig, WorldCamera, build_station  # noqa: E402
+from sp_drake.sim.stretch import StretchConfig  # noqa: E402
+
+PORTS = ("rgb_image", "depth_image", "label_image")
+
+
+def _robot_and_camera(scene):
+    """The robot on a free spot, a camera on another free spot ~2 m away, looking at it."""
+    spots = free_spots(scene, clearance=0.45)
+    robot = spots[len(spots) // 2]
+    cam = min(spots, key=lambda p: abs(math.hypot(p[0] - robot[0], p[1] - robot[1]) - 2.0))
+    return robot, look_at([cam[0], cam[1], 1.3], [robot[0], robot[1], 0.7])
+
+
+def time_camera(station, context, name: str, frames: int, X_WC: RigidTransform | None):
+    """Median seconds per colour+depth+label frame; each frame moves the camera (or the
+    head) a little so nothing is served from the cache."""
+    diagram = station.diagram
+    sensor = station.sensors[name]
+    sensor_context = sensor.GetMyMutableContextFromRoot(context)
+    plant_context = station.plant.GetMyMutableContextFromRoot(context)
+    ports = [diagram.GetOutputPort(f"{name}.{p}") for p in PORTS]
+    times = []
+    for i in range(frames + 2):  # the first two frames warm the renderer up
+        if X_WC is not None:
+            jitter = RigidTransform([0.002 * (i % 2), 0.0, 0.0])
+            sensor.SetX_PB(sensor_context, X_WC @ jitter)
+        else:
+            station.stretch.set_pose(station.plant, plant_context,
+                                     {"joint_head_pan": 0.01 * (i % 2)})
+        t0 = time.perf_counter()
+        for port in ports:
+            port.Eval(context)
+        times.append(time.perf_counter() - t0)
+    return times[2:]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=30)
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "render.json"))
+    args = parser.parse_args()
+
+    scene = sample_scene(7, "living_room")
+    (rx, ry), X_WC = _robot_and_camera(scene)
+    results = {}
+    for width, height in ((640, 480), (320, 240)):
+        config = StationConfig(
+            stretch=StretchConfig(initial_positions={"joint_base_x": rx, "joint_base_y": ry,
+                                                     "joint_lift": 0.6}),
+            world_cameras=[WorldCamera(name="bench", camera=CameraSpec(width=width,
+                                                                       height=height))])
+        station = build_station(scene, config=config)
+        context = station.diagram.CreateDefaultContext()
+        label = station.diagram.GetOutputPort("bench.label_image")
+        station.sensors["bench"].SetX_PB(station.sensors["bench"].GetMyMutableContextFromRoot(
+            context), X_WC)
+        robot_px = int((label.Eval(context).data == encode_label("robot", 1)).sum())
+        times = time_camera(station, context, "bench", args.frames, X_WC)
+        results[f"world_{width}x{height}"] = _summary(times, robot_px)
+        if (width, height) == (640, 480):
+            head = station.sensors["head_camera"]
+            info = head.default_color_render_camera().core().intrinsics()
+            times = time_camera(station, context, "head_camera", args.frames, None)
+            results[f"head_{info.width()}x{info.height()}"] = _summary(times, None)
+    for key, r in results.items():
+        print(f"{key:18s} median {r['median_ms']:7.1f} ms/frame  {r['fps']:5.1f} frames/s "
+              f"(colour+depth+label, {r['frames']} frames)")
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"benchmark": "render", "machine": machine_info(),
+                               "scene": "living_room seed 7, Stretch in view",
+                               "results": results}, indent=2) + "\n")
+    print(f"wrote {out}")
+
+
+def _summary(times, robot_px) -> dict:
+    median = statistics.median(times)
+    out = {"frames": len(times), "median_ms": round(1e3 * median, 2), "fps": round(1 / median, 2),
+           "p90_ms": round(1e3 * float(np.percentile(times, 90)), 2)}
+    if robot_px is not None:
+        out["robot_pixels"] = robot_px
+    return out
+
+
+if __name__ == "__main__":
+    main()
