@@ -13,6 +13,7 @@ from sp_drake.sim.furniture import build_receptacle
 from sp_drake.sim.labels import LabelInfo, decode_label, encode_label
 from sp_drake.sim.objects import build_object
 from sp_drake.sim.parts import Part, add_parts, rgba_tuple, spatial_inertia
+from sp_drake.sim.scene_checks import check_scene_geometry
 from sp_drake.sim.scene_spec import SceneSpec, validate_scene
 
 FLOOR_THICKNESS = 0.1
@@ -68,7 +69,7 @@ def _room_parts(spec: SceneSpec) -> tuple[list[Part], list[Part]]:
 
 def add_scene(plant, spec: SceneSpec, *, name: str = "scene") -> SceneHandles:
     """Add the room, furniture (welded) and objects (free bodies at their poses)."""
-    validate_scene(spec)
+    check_scene_geometry(validate_scene(spec))
     instance = plant.AddModelInstance(name)
     handles = SceneHandles(model_instance=instance)
     labels = scene_labels(spec)

@@ -1,7 +1,7 @@
 import pytest
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.scene_spec import (FurnitureSpec, ObjectSpec, SceneSpec, load_scene,
+from sp_drake.sim.scene_spec import (FurnitureSpec, ObjectSpec, SceneSpec, load_scene, validate_scene,
                                      save_scene, scene_from_yaml, scene_to_yaml)
 
 
@@ -50,3 +50,26 @@ def test_missing_file_and_failed_save_keep_existing(tmp_path):
         save_scene(broken, path)
     assert path.read_text() == before
     assert scene_to_yaml(_scene()) == before
+
+
+def _sampled():
+    from sp_drake.sim.sampler import sample_scene
+
+    return sample_scene(2, "living_room")
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda s: s.furniture[0].xy.__setitem__(0, 0.05), "sticks out of the"),
+    (lambda s: s.furniture[1].xy.__setitem__(slice(None), list(s.furniture[0].xy)), "overlaps"),
+    (lambda s: s.objects[0].xyz.__setitem__(2, s.objects[0].xyz[2] + 0.3), "does not rest on"),
+    (lambda s: setattr(s.objects[0], "surface", "roof"), "has no surface 'roof'"),
+    (lambda s: s.objects[0].xyz.__setitem__(0, s.objects[0].xyz[0] + 3.0), "hangs off|outside"),
+])
+def test_impossible_scenes_are_rejected_when_built(edit, message):
+    from sp_drake.sim.scene_checks import check_scene_geometry
+
+    scene = _sampled()
+    check_scene_geometry(scene)
+    edit(scene)
+    with pytest.raises(SceneError, match=message):
+        check_scene_geometry(validate_scene(scene))

@@ -1,0 +1,79 @@
+"""Physical consistency of a scene: the checks a hand-edited YAML must pass to be built.
+
+`validate_scene` checks the file's fields; this checks the world they describe: furniture
+inside the room and apart, every object resting on a surface its support really has (at
+that surface's height, inside it, under its clearance), floor objects on the floor, and no
+two objects in one another.
+"""
+
+import math
+
+from sp_drake.errors import SceneError
+from sp_drake.sim.footprints import Rect, inside, overlaps
+from sp_drake.sim.furniture import build_receptacle
+from sp_drake.sim.scene_spec import FLOOR, SceneSpec
+
+HEIGHT_TOLERANCE = 0.01  # m an object may float above / sink into its surface
+EDGE_TOLERANCE = 0.02  # m an object's footprint may overhang its surface
+
+
+def _rect(xy, yaw, size) -> Rect:
+    return Rect(float(xy[0]), float(xy[1]), float(yaw), float(size[0]), float(size[1]))
+
+
+def _local(f, xyz) -> tuple[float, float]:
+    c, s = math.cos(f.yaw), math.sin(f.yaw)
+    dx, dy = xyz[0] - f.xy[0], xyz[1] - f.xy[1]
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+def check_scene_geometry(scene: SceneSpec) -> SceneSpec:
+    """Raise SceneError naming the first piece that cannot stand where the scene puts it."""
+    room = scene.room
+    furniture = scene.furniture_by_name()
+    rects = {}
+    for f in scene.furniture:
+        r = _rect(f.xy, f.yaw, f.size)
+        if not inside(r, 0, 0, room.width, room.depth):
+            raise SceneError(f"furniture {f.name!r} sticks out of the "
+                             f"{room.width} x {room.depth} m room")
+        for other, ro in rects.items():
+            if overlaps(r, ro):
+                raise SceneError(f"furniture {f.name!r} overlaps {other!r}")
+        rects[f.name] = r
+    placed: dict[str, list[tuple[str, Rect]]] = {}
+    for o in scene.objects:
+        if o.support == FLOOR:
+            r = _rect(o.xyz, o.yaw, o.size)
+            if abs(o.xyz[2]) > HEIGHT_TOLERANCE:
+                raise SceneError(f"object {o.name!r} is on the floor but at z = {o.xyz[2]}")
+            if not inside(r, 0, 0, room.width, room.depth):
+                raise SceneError(f"object {o.name!r} sticks out of the room")
+            hit = next((n for n, rf in rects.items() if overlaps(r, rf)), None)
+            if hit:
+                raise SceneError(f"object {o.name!r} on the floor stands inside {hit!r}")
+        else:
+            f = furniture[o.support]
+            model = build_receptacle(f.kind, tuple(f.size), tuple(f.color), tuple(f.accent))
+            surfaces = {s.name: s for s in model.surfaces}
+            if o.surface not in surfaces:
+                raise SceneError(f"object {o.name!r}: {f.kind} {f.name!r} has no surface "
+                                 f"{o.surface!r}; it has {sorted(surfaces)}")
+            s = surfaces[o.surface]
+            if abs(o.xyz[2] - s.center[2]) > HEIGHT_TOLERANCE:
+                raise SceneError(f"object {o.name!r} at z = {o.xyz[2]} does not rest on "
+                                 f"{f.name!r}/{s.name} (height {s.center[2]:.3f} m)")
+            if o.size[2] > s.clearance:
+                raise SceneError(f"object {o.name!r} is {o.size[2]} m tall; {f.name!r}/"
+                                 f"{s.name} has {s.clearance:.3f} m of clearance")
+            r = _rect(_local(f, o.xyz), o.yaw - f.yaw, o.size)
+            e = EDGE_TOLERANCE
+            if not inside(r, s.center[0] - s.size[0] / 2 - e, s.center[1] - s.size[1] / 2 - e,
+                          s.center[0] + s.size[0] / 2 + e, s.center[1] + s.size[1] / 2 + e):
+                raise SceneError(f"object {o.name!r} hangs off {f.name!r}/{s.name}")
+        key = o.support if o.support == FLOOR else f"{o.support}/{o.surface}"
+        for other, ro in placed.get(key, []):
+            if overlaps(r, ro):
+                raise SceneError(f"object {o.name!r} overlaps {other!r}")
+        placed.setdefault(key, []).append((o.name, r))
+    return scene

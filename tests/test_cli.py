@@ -1,0 +1,73 @@
+"""The `sp-drake` command: real runs on small images, and one-line errors with exit 2."""
+
+import json
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import pytest
+
+from sp_drake.cli import main
+from sp_drake.sim.scene_spec import load_scene
+
+
+def test_scene_sample_then_render(tmp_path, capsys):
+    scene_path = tmp_path / "scene.yaml"
+    assert main(["scene", "sample", "--seed", "7", "--room", "living_room",
+                 "--out", str(scene_path)]) == 0
+    scene = load_scene(scene_path)
+    assert scene.room_type == "living_room" and any(o.category == "cushion"
+                                                    for o in scene.objects)
+    out = tmp_path / "out"
+    assert main(["scene", "render", str(scene_path), "--out", str(out),
+                 "--width", "160", "--height", "120"]) == 0
+    rgb = cv2.imread(str(out / "rgb.png"))
+    assert rgb.shape == (120, 160, 3)
+    depth = np.load(out / "depth.npy")
+    assert depth.dtype == np.float32 and depth.shape == (120, 160)
+    labels = cv2.imread(str(out / "labels.png"), cv2.IMREAD_UNCHANGED)
+    assert labels.dtype == np.uint16
+    record = json.loads((out / "camera.json").read_text())
+    assert record["intrinsics"]["width"] == 160
+    target = cv2.imread(str(out / "cushion" / "target.png"), cv2.IMREAD_UNCHANGED)
+    assert target.dtype == np.uint16 and (target > 0).sum() > 0  # the default view sees them
+    assert set(np.unique(target)) - {0} <= set(np.unique(labels))
+    for name in ("rgb_free.png", "receptacles.png", "surfaces.png", "overlay.png"):
+        assert (out / "cushion" / name).is_file()
+    assert "cushion" in capsys.readouterr().out
+
+
+def test_render_with_explicit_camera(tmp_path):
+    scene_path = tmp_path / "scene.yaml"
+    main(["scene", "sample", "--seed", "1", "--room", "kitchen", "--out", str(scene_path)])
+    out = tmp_path / "out"
+    assert main(["scene", "render", str(scene_path), "--out", str(out), "--width", "64",
+                 "--height", "48", "--camera", "1.0,1.0,1.3,45,-20"]) == 0
+    assert cv2.imread(str(out / "rgb.png")).shape == (48, 64, 3)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["scene", "render", "MISSING.yaml", "--out", "x"], "cannot read scene file"),
+    (["scene", "render", "BAD.yaml", "--out", "x"], "not valid YAML"),
+    (["scene", "render", "GOOD.yaml", "--out", "x", "--camera", "1,2,3"], "five numbers"),
+    (["scene", "render", "GOOD.yaml", "--out", "x", "--width", "2"], "too small"),
+])
+def test_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
+    (tmp_path / "BAD.yaml").write_text("room: [1, 2\n")
+    main(["scene", "sample", "--seed", "0", "--out", str(tmp_path / "GOOD.yaml")])
+    args = [str(tmp_path / a) if a.endswith(".yaml") else a for a in args]
+    run = subprocess.run([sys.executable, "-m", "sp_drake.cli", *args], capture_output=True,
+                         text=True, cwd=tmp_path)
+    assert run.returncode == 2
+    assert message in run.stderr
+    assert len(run.stderr.strip().splitlines()) == 1 and "Traceback" not in run.stderr
+
+
+@pytest.mark.slow
+def test_demo_runs_on_its_defaults(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "sp_drake.cli", "demo", "--out",
+                          str(tmp_path / "demo")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert (tmp_path / "demo" / "cushion" / "overlay.png").is_file()
+    assert (tmp_path / "demo" / "scene.yaml").is_file()
