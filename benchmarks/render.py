@@ -1,6 +1,7 @@
 """Render throughput: colour + depth + label frames per second in a sampled living room
-with the Stretch in view, at 640x480 and 320x240 (world camera) and for the upright
-360x640 head camera. Writes benchmarks/results/render.json.
+with the Stretch in view, at 640x480 and 320x240 (world camera), for the upright 360x640
+head camera, and for the same 640x480 view without the robot (its cost, as a ratio).
+Writes benchmarks/results/render.json.
 
     .venv/bin/python benchmarks/render.py [--frames 30]
 """
@@ -23,18 +24,17 @@ from sp_drake.sim.cameras import CameraSpec, look_at  # noqa: E402
 from sp_drake.sim.free_space import free_spots  # noqa: E402
 from sp_drake.sim.labels import encode_label  # noqa: E402
 from sp_drake.sim.sampler import sample_scene  # noqa: E402
-from sp_drake.sim.station import StationConfig, WorldCamera, build_station  # noqa: E402
-from sp_drake.sim.stretch import StretchConfig  # noqa: E402
+from sp_drake.sim.station import (StationConfig, WorldCamera, build_station,  # noqa: E402
+                                  robot_start)
 
 PORTS = ("rgb_image", "depth_image", "label_image")
 
 
-def _robot_and_camera(scene):
-    """The robot on a free spot, a camera on another free spot ~2 m away, looking at it."""
-    spots = free_spots(scene, clearance=0.45)
-    robot = spots[len(spots) // 2]
-    cam = min(spots, key=lambda p: abs(math.hypot(p[0] - robot[0], p[1] - robot[1]) - 2.0))
-    return robot, look_at([cam[0], cam[1], 1.3], [robot[0], robot[1], 0.7])
+def _camera_on_robot(scene):
+    """A camera on a free spot ~2 m from where the robot starts, looking at it."""
+    robot = robot_start(scene)
+    cam = min(free_spots(scene), key=lambda p: abs(math.dist(p, robot) - 2.0))
+    return look_at([cam[0], cam[1], 1.3], [robot[0], robot[1], 0.7])
 
 
 def time_camera(station, context, name: str, frames: int, X_WC: RigidTransform | None):
@@ -67,14 +67,11 @@ def main() -> None:
     args = parser.parse_args()
 
     scene = sample_scene(7, "living_room")
-    (rx, ry), X_WC = _robot_and_camera(scene)
+    X_WC = _camera_on_robot(scene)
     results = {}
     for width, height in ((640, 480), (320, 240)):
-        config = StationConfig(
-            stretch=StretchConfig(initial_positions={"joint_base_x": rx, "joint_base_y": ry,
-                                                     "joint_lift": 0.6}),
-            world_cameras=[WorldCamera(name="bench", camera=CameraSpec(width=width,
-                                                                       height=height))])
+        config = StationConfig(world_cameras=[
+            WorldCamera(name="bench", camera=CameraSpec(width=width, height=height))])
         station = build_station(scene, config=config)
         context = station.diagram.CreateDefaultContext()
         label = station.diagram.GetOutputPort("bench.label_image")
@@ -88,6 +85,12 @@ def main() -> None:
             info = head.default_color_render_camera().core().intrinsics()
             times = time_camera(station, context, "head_camera", args.frames, None)
             results[f"head_{info.width()}x{info.height()}"] = _summary(times, None)
+    config = StationConfig(with_robot=False, world_cameras=[
+        WorldCamera(name="bench", camera=CameraSpec(width=640, height=480))])
+    station = build_station(scene, config=config)
+    context = station.diagram.CreateDefaultContext()
+    results["world_640x480_room_only"] = _summary(
+        time_camera(station, context, "bench", args.frames, X_WC), None)
     for key, r in results.items():
         print(f"{key:18s} median {r['median_ms']:7.1f} ms/frame  {r['fps']:5.1f} frames/s "
               f"(colour+depth+label, {r['frames']} frames)")

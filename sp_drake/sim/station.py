@@ -10,6 +10,7 @@ Exported ports (names are the interface other diagrams wire to):
 The head camera is called ``head_camera``; world cameras carry the names their config gives.
 """
 
+import math
 from dataclasses import dataclass, field, replace
 
 from pydrake.geometry import (LightParameter, MakeRenderEngineVtk, MeshcatVisualizer,
@@ -19,6 +20,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import RgbdSensor
 
 from sp_drake.sim.cameras import CameraSpec, look_from, render_cameras
+from sp_drake.sim.free_space import free_spots
 from sp_drake.sim.scene_builder import SceneHandles, add_scene
 from sp_drake.sim.scene_spec import SceneSpec
 from sp_drake.sim.stretch import (HEAD_CAMERA, Stretch, StretchConfig, add_stretch,
@@ -86,9 +88,26 @@ def _add_sensor(builder, scene_graph, name: str, parent_frame_id, X_PB, spec):
     return sensor
 
 
+def robot_start(scene: SceneSpec) -> tuple[float, float]:
+    """The free floor spot nearest the room centre, with room to turn (0.45 m clearance)."""
+    centre = (scene.room.width / 2, scene.room.depth / 2)
+    spots = free_spots(scene, clearance=0.45) or [centre]
+    return min(spots, key=lambda p: math.dist(p, centre))
+
+
+def _placed(stretch: StretchConfig, scene: SceneSpec) -> StretchConfig:
+    """`stretch`, with the base put at `robot_start` unless the config places it."""
+    if {"joint_base_x", "joint_base_y"} & set(stretch.initial_positions):
+        return stretch
+    x, y = robot_start(scene)
+    return replace(stretch, initial_positions={"joint_base_x": x, "joint_base_y": y,
+                                               **stretch.initial_positions})
+
+
 def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
                   meshcat=None) -> Station:
-    """Build the station for `scene`; with `meshcat`, the illustration geometry is shown."""
+    """Build the station for `scene`; with `meshcat`, the illustration geometry is shown.
+    Unless the Stretch config says where, the robot starts at `robot_start(scene)`."""
     config = config or StationConfig()
     builder = DiagramBuilder()
     plant, scene_graph = AddMultibodyPlant(
@@ -96,8 +115,8 @@ def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
                              discrete_contact_approximation=config.discrete_contact_approximation),
         builder)
     scene_handles = add_scene(plant, scene)
-    stretch = (add_stretch(plant, scene_graph, config=config.stretch) if config.with_robot
-               else None)
+    stretch = (add_stretch(plant, scene_graph, config=_placed(config.stretch, scene))
+               if config.with_robot else None)
     plant.Finalize()
     scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_params()))
 

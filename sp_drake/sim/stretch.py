@@ -111,23 +111,19 @@ def _default_gains() -> dict[str, ActuatorConfig]:
     }
 
 
-def _default_positions() -> dict[str, float]:
-    """Arm retracted at mid height, gripper folded over the base, head looking ahead."""
-    return {
-        "joint_lift": 0.6,
-        "joint_wrist_yaw": np.pi,
-        "joint_head_tilt": -0.3,
-    }
+# The rest pose: arm retracted at mid height, gripper folded over the base, head looking
+# ahead and a little down. Joints not named here start at 0.
+DEFAULT_POSITIONS = {"joint_lift": 0.6, "joint_wrist_yaw": np.pi, "joint_head_tilt": -0.3}
 
 
 @dataclass
 class StretchConfig:
     """How to build the robot. `initial_positions` and `gains` are keyed by actuated joint
     name (see ACTUATED_JOINTS; "joint_arm_l0" is one segment, a quarter of the extension);
-    joints not named in `initial_positions` start at 0."""
+    `initial_positions` overrides DEFAULT_POSITIONS joint by joint."""
 
     variant: str = "sg3"
-    initial_positions: dict[str, float] = field(default_factory=_default_positions)
+    initial_positions: dict[str, float] = field(default_factory=dict)
     gains: dict[str, ActuatorConfig] = field(default_factory=_default_gains)
 
 
@@ -195,7 +191,8 @@ def add_stretch(
         joint = plant.GetJointByName(name, model)
         actuator = plant.AddJointActuator(name, joint, gains.effort_limit)
         actuator.set_controller_gains(PdControllerGains(p=gains.kp, d=gains.kd))
-    positions = {name: float(config.initial_positions.get(name, 0.0)) for name in actuated}
+    start = {**DEFAULT_POSITIONS, **config.initial_positions}
+    positions = {name: float(start.get(name, 0.0)) for name in actuated}
     for name, value in positions.items():
         for joint in _COUPLED.get(name, (name,)):
             plant.GetJointByName(joint, model).set_default_positions([value])

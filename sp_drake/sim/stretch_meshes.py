@@ -8,6 +8,7 @@ vertex normals. The rewritten URDF beside the meshes also makes the edits the pl
   and lose their collision geometry, as does the caster, and the base's collision box (its
   mesh is a box from z = 0) becomes a box primitive starting `BASE_CLEARANCE` above the
   floor: touching the floor, it would drag the base against its actuators;
+* meshes heavier than `MAX_FACES` triangles are decimated (renders get faster);
 * the SG3 finger joints, locked at 0 in the package, get a real range so the gripper can
   open and close (0 = fingertips touching, see `FINGER_LIMITS`).
 
@@ -44,7 +45,12 @@ FINGER_EFFORT = 10.0  # N m; the package's SG3 joints declare 0
 BASE_CLEARANCE = 0.01  # m, between the floor and the bottom of the base's collision box
 _UNGROUNDED_LINKS = ("link_left_wheel", "link_right_wheel", "caster_link")
 _WELDED_JOINTS = ("joint_left_wheel", "joint_right_wheel")
-_REWRITE_REVISION = 2  # bump whenever the rewrite changes, so old caches are not reused
+# The visual meshes total ~460k triangles (the D435 alone 231k); renders with the robot in
+# view cost several times the room alone. Heavier meshes are decimated to about this many
+# triangles (~97k in all; see benchmarks/render.py for what it buys). Collision uses convex
+# hulls, so only the looks change, and only a little.
+MAX_FACES = 3000
+_REWRITE_REVISION = 4  # bump whenever the rewrite changes, so old caches are not reused
 
 
 def cache_root() -> pathlib.Path:
@@ -145,10 +151,14 @@ def _raise_base_box(collision: ET.Element, out: pathlib.Path) -> None:
 
 
 def _to_obj(src: pathlib.Path, dst: pathlib.Path) -> None:
-    """One mesh file (STL or COLLADA, scenes flattened) as an OBJ with vertex normals."""
+    """One mesh file (STL or COLLADA, scenes flattened) as an OBJ with vertex normals,
+    decimated to about `MAX_FACES` triangles when heavier (see `MAX_FACES`)."""
     import trimesh  # slow to import; only a build needs it
 
     mesh = trimesh.load(src, force="mesh")
+    if len(mesh.faces) > MAX_FACES:
+        mesh.merge_vertices()
+        mesh = mesh.simplify_quadric_decimation(face_count=MAX_FACES)
     text = trimesh.exchange.obj.export_obj(
         mesh, include_normals=True, include_color=False, include_texture=False
     )
