@@ -64,6 +64,48 @@ def _demo(args) -> int:
     return 0
 
 
+def _data_generate(args) -> int:
+    from sp_drake.data.config import DatasetConfig
+    from sp_drake.data.generate import count_table, generate_dataset
+    from sp_drake.sim.cameras import CameraSpec
+
+    splits = dict(zip(("train", "val", "test"), args.splits))
+    config = DatasetConfig(seed=args.seed, scenes=args.scenes, splits=splits,
+                           camera=CameraSpec(width=args.width, height=args.height))
+    records = generate_dataset(args.out, config, workers=args.workers,
+                               progress=not args.quiet and sys.stderr.isatty())
+    print(count_table(records))
+    print(f"{len(records)} samples in {args.out}")
+    return 0
+
+
+def _data_validate(args) -> int:
+    from sp_drake.data.validate import validate_dataset
+
+    problems = validate_dataset(args.root)
+    for p in problems:
+        print(f"{p.sample_id}: {p.message}")
+    print(f"{len(problems)} problem(s) in {args.root}")
+    return 1 if problems else 0
+
+
+def _data_export_coco(args) -> int:
+    from sp_drake.data.coco import export_coco
+
+    counts = export_coco(args.root, args.out)
+    print(f"wrote COCO RLE records to {args.out}: " +
+          ", ".join(f"{n} {split}" for split, n in counts.items()))
+    return 0
+
+
+def _data_import_coco(args) -> int:
+    from sp_drake.data.coco import import_coco
+
+    n = import_coco(args.records, args.out)
+    print(f"imported {n} samples into {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sp-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -93,6 +135,31 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--width", type=int, default=640)
     render.add_argument("--height", type=int, default=480)
     render.set_defaults(func=_scene_render)
+
+    data = sub.add_parser("data", help="generate and check SP datasets").add_subparsers(
+        dest="data_command", required=True)
+    gen = data.add_parser("generate", help="render a dataset (resumes an interrupted run)")
+    gen.add_argument("--out", required=True)
+    gen.add_argument("--scenes", type=int, default=200)
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--workers", type=int, default=1)
+    gen.add_argument("--splits", type=float, nargs=3, default=[0.8, 0.1, 0.1],
+                     metavar=("TRAIN", "VAL", "TEST"), help="scene fractions per split")
+    gen.add_argument("--width", type=int, default=320)
+    gen.add_argument("--height", type=int, default=240)
+    gen.add_argument("--quiet", action="store_true", help="no progress bar")
+    gen.set_defaults(func=_data_generate)
+    val = data.add_parser("validate", help="check every sample; exit 1 on any problem")
+    val.add_argument("root")
+    val.set_defaults(func=_data_validate)
+    exp = data.add_parser("export-coco", help="write <split>/<split>_records.json (RLE)")
+    exp.add_argument("root")
+    exp.add_argument("--out", required=True)
+    exp.set_defaults(func=_data_export_coco)
+    imp = data.add_parser("import-coco", help="COCO RLE records -> a dataset in this format")
+    imp.add_argument("records", help="folder holding <split>/<split>_records.json")
+    imp.add_argument("--out", required=True)
+    imp.set_defaults(func=_data_import_coco)
     return parser
 
 

@@ -19,3 +19,7 @@ class ConfigError(SPError):
 
 class ImageError(SPError):
     """An image, depth map or mask with the wrong shape, dtype or values."""
+
+
+class DatasetError(SPError):
+    """A dataset root, manifest or sample that is missing, corrupt or inconsistent."""

@@ -77,6 +77,13 @@ class SceneRenderer:
             plant.SetFreeBodyPose(self._plant_context, bodies[name],
                                   HIDDEN_POSE if name in names else X_WB)
 
+    def render_labels(self, X_WC: RigidTransform, *, hidden=()) -> np.ndarray:
+        """Only the label image (a third of a full render's cost), int32."""
+        self.set_hidden(hidden)
+        self._sensor.SetX_PB(self._sensor_context, X_WC)
+        return np.array(self._ports["label_image"].Eval(self.context).data[..., 0],
+                        dtype=np.int32)
+
     def render(self, X_WC: RigidTransform, *, hidden=()) -> Frame:
         self.set_hidden(hidden)
         self._sensor.SetX_PB(self._sensor_context, X_WC)

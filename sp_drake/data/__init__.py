@@ -1,0 +1,1 @@
+"""The SP dataset: generation, format, validation, loading, augmentation."""

@@ -1,0 +1,183 @@
+"""COCO RLE records in the layout of the official seeing-unseen release, both ways.
+
+Export writes ``OUT/<split>/<split>_records.json`` (a list of image records), with the
+images and depth beside it::
+
+    {"img_path": "<split>/images/<id>.png", "depth_img_path": "<split>/depth/<id>",
+     "height": H, "width": W, "id": <id>, "category": <object>,
+     "annotations": [{"object_category": <object>, "segmentation": RLE, "bbox": [x, y, w, h],
+                      "area": n, "instance_id": k, "receptacle_mask": [RLE, ...]}],
+     "receptacle_masks": [{"instance_id": k, "segmentation": RLE}],
+     "surface_masks": [{"instance_id": k, "segmentation": RLE}]}
+
+RLE is pycocotools' compressed form with ``counts`` as a string. ``depth_img_path`` has no
+extension (the official loader appends ``.npy``). The record-level receptacle and surface
+masks and the instance ids are this project's extension, so that export then import gives
+back exactly the same maps; records without them (the official data) import with ids 1..K
+and receptacle masks gathered from the annotations. Import writes a dataset in this
+project's format, so `SPDataset` trains on either.
+"""
+
+import json
+from pathlib import Path
+
+import cv2
+import numpy as np
+from pycocotools import mask as rle_codec
+
+from sp_drake.data.format import (read_info, read_manifest, read_sample,
+                                  sample_files, write_info, write_manifest, write_part,
+                                  write_sample_files)
+from sp_drake.errors import DatasetError
+from sp_drake.files import atomic_write_text, write_npy, write_png
+from sp_drake.vocabulary import OBJECT_CATEGORIES, check_object_category
+
+SPLITS = ("train", "val", "test")
+IMPORT_SCENE_SIZE = 100  # imported records are grouped this many to a "scene" folder
+
+
+def encode(mask: np.ndarray) -> dict:
+    rle = rle_codec.encode(np.asfortranarray(mask.astype(np.uint8)))
+    return {"size": [int(v) for v in rle["size"]], "counts": rle["counts"].decode("ascii")}
+
+
+def decode(rle: dict) -> np.ndarray:
+    counts = rle["counts"]
+    return rle_codec.decode({"size": rle["size"],
+                             "counts": counts.encode("ascii") if isinstance(counts, str)
+                             else counts}).astype(bool)
+
+
+def _instances(instance_map: np.ndarray) -> list[dict]:
+    return [{"instance_id": int(i), "segmentation": encode(instance_map == i)}
+            for i in np.unique(instance_map) if i]
+
+
+def _bbox(mask: np.ndarray) -> list[int]:
+    ys, xs = np.nonzero(mask)
+    return [int(xs.min()), int(ys.min()), int(xs.max() - xs.min() + 1),
+            int(ys.max() - ys.min() + 1)]
+
+
+def export_coco(root, out) -> dict[str, int]:
+    """Write every split of the dataset at `root` as records under `out`; counts by split."""
+    root, out = Path(root), Path(out)
+    read_info(root)
+    records = read_manifest(root)
+    counts = {}
+    for split in SPLITS:
+        rows = []
+        for r in (r for r in records if r["split"] == split):
+            s = read_sample(root, r)
+            img = f"{split}/images/{s.sample_id}.png"
+            depth = f"{split}/depth/{s.sample_id}"
+            write_png(out / img, s.rgb)
+            write_npy(out / (depth + ".npy"), s.depth)
+            receptacles = _instances(s.receptacles)
+            annotations = []
+            for inst in _instances(s.target):
+                m = decode(inst["segmentation"])
+                annotations.append({
+                    "object_category": s.category, "segmentation": inst["segmentation"],
+                    "bbox": _bbox(m), "area": int(m.sum()), "iscrowd": 0,
+                    "instance_id": inst["instance_id"],
+                    "receptacle_mask": [x["segmentation"] for x in receptacles]})
+            rows.append({"id": s.sample_id, "img_path": img, "depth_img_path": depth,
+                         "height": int(s.rgb.shape[0]), "width": int(s.rgb.shape[1]),
+                         "category": s.category, "annotations": annotations,
+                         "receptacle_masks": receptacles,
+                         "surface_masks": _instances(s.surfaces)})
+        if rows:
+            atomic_write_text(out / split / f"{split}_records.json", json.dumps(rows))
+        counts[split] = len(rows)
+    return counts
+
+
+def _paint(masks: list[tuple[int, np.ndarray]], shape) -> np.ndarray:
+    out = np.zeros(shape, np.int32)
+    for instance_id, m in masks:
+        if m.shape != tuple(shape):
+            raise DatasetError(f"mask of size {m.shape} on an image of size {tuple(shape)}")
+        out[m] = instance_id
+    return out
+
+
+def _record_maps(rec: dict, shape) -> tuple[str, dict[str, np.ndarray]]:
+    annotations = rec.get("annotations", [])
+    category = rec.get("category") or (annotations[0]["object_category"].split("|")[0]
+                                       .replace("_", " ") if annotations else "")
+    category = check_object_category(category)
+    target = _paint([(a.get("instance_id", k + 1), decode(a["segmentation"]))
+                     for k, a in enumerate(annotations)], shape)
+    if "receptacle_masks" in rec:
+        receptacles = _paint([(x["instance_id"], decode(x["segmentation"]))
+                              for x in rec["receptacle_masks"]], shape)
+    else:
+        rles = [m for a in annotations for m in (a.get("receptacle_mask") or [])]
+        rles = rles if isinstance(rles, list) else [rles]
+        receptacles = _paint([(k + 1, decode(m)) for k, m in enumerate(rles)], shape)
+    surfaces = _paint([(x["instance_id"], decode(x["segmentation"]))
+                       for x in rec.get("surface_masks", [])], shape)
+    return category, {"target": target, "receptacles": receptacles, "surfaces": surfaces}
+
+
+def _resolve(base: Path, path: str) -> Path:
+    p = Path(path)
+    return p if p.is_absolute() else base / p
+
+
+def import_coco(records_root, out) -> int:
+    """Turn `<split>/<split>_records.json` files under `records_root` into a dataset at
+    `out` in this project's format; returns the number of samples."""
+    src, out = Path(records_root), Path(out)
+    if (out / "dataset.json").exists():
+        raise DatasetError(f"{out} already holds a dataset; import into a new folder")
+    write_info(out, {"imported_from": "coco-records"})
+    manifest, scene_id, batch = [], 0, []
+
+    def flush():
+        nonlocal scene_id, batch
+        if batch:
+            write_part(out, scene_id, {"scene_id": scene_id, "status": "ok", "error": "",
+                                       "split": batch[0]["split"], "samples": batch})
+            manifest.extend(batch)
+            scene_id, batch = scene_id + 1, []
+
+    for split in SPLITS:
+        path = src / split / f"{split}_records.json"
+        if not path.is_file():
+            continue
+        try:
+            rows = json.loads(path.read_text())
+        except ValueError as e:
+            raise DatasetError(f"{path}: not JSON ({e})") from None
+        for i, rec in enumerate(rows):
+            rgb = cv2.imread(str(_resolve(src, rec["img_path"])), cv2.IMREAD_COLOR)
+            if rgb is None:
+                raise DatasetError(f"{path} record {i}: cannot read image {rec['img_path']}")
+            rgb = cv2.cvtColor(rgb, cv2.COLOR_BGR2RGB)
+            h, w = rgb.shape[:2]
+            depth = np.full((h, w), np.inf, np.float32)
+            if rec.get("depth_img_path"):
+                depth = np.load(str(_resolve(src, rec["depth_img_path"])) + ".npy",
+                                allow_pickle=False).astype(np.float32)
+            category, maps = _record_maps(rec, (h, w))
+            sample_id = str(rec.get("id", f"{split}-{i:07d}"))
+            files = sample_files(scene_id, sample_id)
+            write_sample_files(out, files, {"rgb": rgb, "depth": depth,
+                                            "labels": np.zeros((h, w), np.int32), **maps})
+            f = 0.5 * h / np.tan(np.radians(29.0))  # unknown camera: a 58 deg vertical field
+            batch.append({
+                "id": sample_id, "scene_id": scene_id, "split": split, "view_kind": "imported",
+                "category": category, "category_id": OBJECT_CATEGORIES.index(category),
+                "files": files, "width": w, "height": h, "has_labels": False,
+                "intrinsics": {"fx": f, "fy": f, "cx": (w - 1) / 2, "cy": (h - 1) / 2},
+                "X_WC": np.eye(4).tolist(),
+                "target_instances": sorted(int(v) for v in np.unique(maps["target"]) if v),
+                "target_pixels": int((maps["target"] > 0).sum()),
+                "surface_pixels": int((maps["surfaces"] > 0).sum())})
+            if len(batch) == IMPORT_SCENE_SIZE:
+                flush()
+        flush()
+    write_manifest(out, manifest)
+    return len(manifest)

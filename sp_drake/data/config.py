@@ -1,0 +1,55 @@
+"""The typed configuration of a generated SP dataset (saved in the dataset's root)."""
+
+from dataclasses import asdict, dataclass, field
+
+from sp_drake.errors import ConfigError
+from sp_drake.sim.cameras import CameraSpec
+
+
+@dataclass
+class ViewpointConfig:
+    """How views are sampled (the paper's "looking at object" and "random" viewpoints)."""
+
+    radii: list[float] = field(default_factory=lambda: [0.5, 1.0, 1.5, 2.0])  # metres
+    angle_step_deg: float = 10.0
+    head_height: float = 1.29  # Stretch head camera above the floor, metres
+    height_jitter: float = 0.05  # uniform +- metres
+    min_coverage: float = 0.05  # fraction of the frame the looked-at object must cover
+    views_per_object: int = 2  # kept "looking at object" views per object instance
+    candidates_per_object: int = 12  # rendered candidates tried per object, at most
+    random_views_per_scene: int = 4
+    random_tilt_deg: list[float] = field(default_factory=lambda: [-45.0, 0.0])
+    wall_clearance: float = 0.15  # a camera stays this far from walls
+    furniture_clearance: float = 0.10  # ... and from furniture and floor objects
+
+
+@dataclass
+class DatasetConfig:
+    seed: int = 0
+    scenes: int = 200
+    splits: dict[str, float] = field(
+        default_factory=lambda: {"train": 0.8, "val": 0.1, "test": 0.1})
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(width=320, height=240))
+    views: ViewpointConfig = field(default_factory=ViewpointConfig)
+
+    def check(self) -> "DatasetConfig":
+        if self.scenes < 1:
+            raise ConfigError(f"scenes must be >= 1, got {self.scenes}")
+        if set(self.splits) - {"train", "val", "test"} or not self.splits:
+            raise ConfigError(f"splits must name train/val/test fractions, got {self.splits}")
+        if any(f < 0 for f in self.splits.values()) or abs(sum(self.splits.values()) - 1) > 1e-6:
+            raise ConfigError(f"split fractions must be >= 0 and sum to 1, got {self.splits}")
+        self.camera.check()
+        v = self.views
+        if not v.radii or min(v.radii) <= 0 or not 0 < v.angle_step_deg <= 360:
+            raise ConfigError(f"viewpoint radii must be > 0 and the angle step in (0, 360]")
+        if not 0 <= v.min_coverage < 1:
+            raise ConfigError(f"min_coverage must be in [0, 1), got {v.min_coverage}")
+        if min(v.views_per_object, v.candidates_per_object, v.random_views_per_scene) < 0:
+            raise ConfigError("view counts must be >= 0")
+        if len(v.random_tilt_deg) != 2 or v.random_tilt_deg[0] > v.random_tilt_deg[1]:
+            raise ConfigError(f"random_tilt_deg must be [low, high], got {v.random_tilt_deg}")
+        return self
+
+    def as_dict(self) -> dict:
+        return asdict(self)

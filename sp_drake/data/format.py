@@ -1,0 +1,162 @@
+"""The on-disk format of an SP dataset (version `FORMAT_VERSION`).
+
+    ROOT/dataset.json                      format name and version, the generating config
+    ROOT/manifest.jsonl                    one JSON record per sample (all splits)
+    ROOT/parts/<shard>/<scene>.json        per-scene record lists, the unit of completion
+    ROOT/samples/<shard>/<scene>/<id>.*    the sample files
+
+A scene's part is written (atomically) only after all of its sample files are complete,
+so a sample is in the manifest only when it is whole; `manifest.jsonl` is the union of the
+parts, rebuilt atomically when a generation run ends. Shards hold 1000 scenes each.
+
+Per sample `<id>`: `.rgb.png` (object-free RGB, the model input), `.depth.npy` (float16
+metres, inf = no return), `.labels.png` (uint16 render labels of the object-free view,
+see sp_drake.sim.labels), `.target.png`, `.receptacles.png`, `.surfaces.png` (uint16
+instance maps, 0 = background, ids = render labels).
+"""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from sp_drake.errors import DatasetError
+from sp_drake.files import atomic_write_text, write_npy, write_png
+from sp_drake.sim.cameras import Intrinsics
+
+FORMAT_NAME = "sp_drake.sp_dataset"
+FORMAT_VERSION = 1
+SHARD_SIZE = 1000
+MAPS = ("labels", "target", "receptacles", "surfaces")
+FILES = ("rgb", "depth") + MAPS
+SUFFIX = {"rgb": ".rgb.png", "depth": ".depth.npy", **{m: f".{m}.png" for m in MAPS}}
+
+
+def shard(scene_id: int) -> str:
+    return f"{scene_id // SHARD_SIZE:04d}"
+
+
+def scene_dir(root: Path, scene_id: int) -> Path:
+    return Path(root) / "samples" / shard(scene_id) / f"{scene_id:06d}"
+
+
+def part_path(root: Path, scene_id: int) -> Path:
+    return Path(root) / "parts" / shard(scene_id) / f"{scene_id:06d}.json"
+
+
+def sample_files(scene_id: int, sample_id: str) -> dict[str, str]:
+    """Paths of a sample's files, relative to the dataset root."""
+    base = f"samples/{shard(scene_id)}/{scene_id:06d}/{sample_id}"
+    return {k: base + SUFFIX[k] for k in FILES}
+
+
+@dataclass
+class SampleArrays:
+    """One sample in memory (numpy); what the loader, evaluation and writers exchange."""
+
+    sample_id: str
+    category: str
+    rgb: np.ndarray  # H x W x 3 uint8, object-free
+    depth: np.ndarray  # H x W float32 metres, inf = no return
+    labels: np.ndarray  # H x W int32 render labels (object-free view)
+    target: np.ndarray  # H x W int32 instance map
+    receptacles: np.ndarray  # H x W int32 instance map
+    surfaces: np.ndarray  # H x W int32 instance map
+    intrinsics: Intrinsics
+    X_WC: np.ndarray  # 4 x 4 camera pose in the world
+    record: dict
+
+
+def write_sample_files(root: Path, files: dict[str, str], arrays: dict[str, np.ndarray]) -> None:
+    root = Path(root)
+    write_png(root / files["rgb"], arrays["rgb"])
+    write_npy(root / files["depth"], arrays["depth"].astype(np.float16))
+    for m in MAPS:
+        ids = arrays[m]
+        if ids.min(initial=0) < 0 or ids.max(initial=0) > np.iinfo(np.uint16).max:
+            raise DatasetError(f"{files[m]}: instance ids out of uint16 range")
+        write_png(root / files[m], ids.astype(np.uint16))
+
+
+def _read_png(path: Path, *, color: bool) -> np.ndarray:
+    flag = cv2.IMREAD_COLOR if color else cv2.IMREAD_UNCHANGED
+    image = cv2.imread(str(path), flag)
+    if image is None:
+        raise DatasetError(f"cannot read {path}: missing or not a PNG")
+    return cv2.cvtColor(image, cv2.COLOR_BGR2RGB) if color else image
+
+
+def read_sample(root: Path, record: dict) -> SampleArrays:
+    """Load the files of `record` (a manifest line); DatasetError on a bad file."""
+    root = Path(root)
+    files = record["files"]
+    for key in FILES:
+        path = (root / files[key]).resolve()
+        if root.resolve() not in path.parents:
+            raise DatasetError(f"sample {record.get('id')}: {files[key]} lies outside {root}")
+    rgb = _read_png(root / files["rgb"], color=True)
+    try:
+        depth = np.load(root / files["depth"], allow_pickle=False).astype(np.float32)
+    except (OSError, ValueError) as e:
+        raise DatasetError(f"cannot read {root / files['depth']}: {e}") from None
+    maps = {m: _read_png(root / files[m], color=False).astype(np.int32) for m in MAPS}
+    k = record["intrinsics"]
+    intrinsics = Intrinsics(record["width"], record["height"], k["fx"], k["fy"], k["cx"], k["cy"])
+    return SampleArrays(sample_id=record["id"], category=record["category"], rgb=rgb,
+                        depth=depth, intrinsics=intrinsics,
+                        X_WC=np.asarray(record["X_WC"], dtype=np.float64), record=record,
+                        **maps)
+
+
+def write_part(root: Path, scene_id: int, part: dict) -> Path:
+    return atomic_write_text(part_path(root, scene_id), json.dumps(part))
+
+
+def read_parts(root: Path) -> list[dict]:
+    parts = []
+    for path in sorted((Path(root) / "parts").glob("*/*.json")):
+        try:
+            parts.append(json.loads(path.read_text()))
+        except (OSError, ValueError) as e:
+            raise DatasetError(f"corrupt scene part {path}: {e}") from None
+    return parts
+
+
+def write_manifest(root: Path, records: list[dict]) -> Path:
+    text = "".join(json.dumps(r, sort_keys=True) + "\n" for r in records)
+    return atomic_write_text(Path(root) / "manifest.jsonl", text)
+
+
+def read_manifest(root: Path) -> list[dict]:
+    path = Path(root) / "manifest.jsonl"
+    if not path.is_file():
+        raise DatasetError(f"{root} has no manifest.jsonl: not a dataset, or its generation "
+                           "did not finish (run the same `sp-drake data generate` again)")
+    records = []
+    for i, line in enumerate(path.read_text().splitlines(), 1):
+        try:
+            records.append(json.loads(line))
+        except ValueError:
+            raise DatasetError(f"{path}:{i}: not a JSON record") from None
+    return records
+
+
+def read_info(root: Path) -> dict:
+    path = Path(root) / "dataset.json"
+    try:
+        info = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DatasetError(f"{root} is not an SP dataset (no dataset.json)") from None
+    except ValueError as e:
+        raise DatasetError(f"corrupt {path}: {e}") from None
+    if info.get("format") != FORMAT_NAME or info.get("version") != FORMAT_VERSION:
+        raise DatasetError(f"{path}: format {info.get('format')} v{info.get('version')}, "
+                           f"expected {FORMAT_NAME} v{FORMAT_VERSION}")
+    return info
+
+
+def write_info(root: Path, config: dict) -> Path:
+    info = {"format": FORMAT_NAME, "version": FORMAT_VERSION, "config": config}
+    return atomic_write_text(Path(root) / "dataset.json", json.dumps(info, indent=2))

@@ -1,0 +1,115 @@
+"""The unit of dataset work: every sample of one scene, a pure function of
+(config, scene id). Any executor can run it; it writes the scene's files, then its part.
+"""
+
+import logging
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from sp_drake.data.config import DatasetConfig
+from sp_drake.data.format import scene_dir, sample_files, write_part, write_sample_files
+from sp_drake.data.viewpoints import coverage, object_candidates, random_viewpoints
+from sp_drake.errors import SPError
+from sp_drake.sim.ground_truth import ground_truth
+from sp_drake.sim.renderer import SceneRenderer
+from sp_drake.sim.sampler import sample_scene
+from sp_drake.sim.scene_spec import ROOM_TYPES, save_scene
+from sp_drake.vocabulary import OBJECT_CATEGORIES
+
+logger = logging.getLogger(__name__)
+
+
+def split_of(config: DatasetConfig, scene_id: int) -> str:
+    """Scenes are split (not samples): a seeded permutation cut at the configured fractions."""
+    order = np.random.default_rng([config.seed, 7]).permutation(config.scenes)
+    position = int(np.flatnonzero(order == scene_id)[0])
+    cut = 0.0
+    for split in ("train", "val", "test"):
+        cut += config.splits.get(split, 0.0) * config.scenes
+        if position < round(cut):
+            return split
+    return "train"
+
+
+def scene_seed(config: DatasetConfig, scene_id: int) -> int:
+    return int(np.random.SeedSequence([config.seed, scene_id]).generate_state(1)[0])
+
+
+def _views(renderer: SceneRenderer, scene, config: DatasetConfig, rng) -> list:
+    """Kept "looking at object" views (coverage-filtered), then the random views."""
+    v = config.views
+    labels_of = renderer.station.scene.labels
+    views = []
+    for obj in scene.objects:
+        kept = 0
+        for candidate in object_candidates(scene, obj, v, rng)[:v.candidates_per_object]:
+            if kept >= v.views_per_object:
+                break
+            if coverage(renderer.render_labels(candidate.X_WC), labels_of[obj.name]) \
+                    >= v.min_coverage:
+                views.append(candidate)
+                kept += 1
+    return views + random_viewpoints(scene, v, v.random_views_per_scene, rng)
+
+
+def generate_scene(config: DatasetConfig, scene_id: int, root) -> dict:
+    """Render and write every sample of scene `scene_id`; returns the scene's part (also
+    written to disk, last). A scene that cannot be laid out or rendered is recorded as
+    failed, not raised."""
+    root = Path(root)
+    seed = scene_seed(config, scene_id)
+    room_type = ROOM_TYPES[scene_id % len(ROOM_TYPES)]
+    part = {"scene_id": scene_id, "scene_seed": seed, "room_type": room_type,
+            "split": split_of(config, scene_id), "status": "ok", "error": "", "samples": []}
+    out = scene_dir(root, scene_id)
+    shutil.rmtree(out, ignore_errors=True)  # leftovers of an interrupted run
+    try:
+        part["samples"] = _render_scene(config, scene_id, seed, room_type, part["split"], root)
+    except (SPError, RuntimeError) as e:
+        logger.warning("scene %d (seed %d) failed and is skipped: %s", scene_id, seed, e)
+        shutil.rmtree(out, ignore_errors=True)
+        part.update(status="failed", error=f"{type(e).__name__}: {e}", samples=[])
+    write_part(root, scene_id, part)
+    return part
+
+
+def _render_scene(config, scene_id, seed, room_type, split, root) -> list[dict]:
+    scene = sample_scene(seed, room_type)
+    save_scene(scene, scene_dir(root, scene_id) / "scene.yaml")
+    renderer = SceneRenderer(scene, camera=config.camera)
+    handles = renderer.station.scene
+    rng = np.random.default_rng([config.seed, scene_id, 1])
+    categories = sorted({o.category for o in scene.objects})
+    records = []
+    for index, view in enumerate(_views(renderer, scene, config, rng)):
+        frame = renderer.render(view.X_WC)
+        for category in categories:
+            hidden = handles.names_of(category)
+            visible = np.isin(frame.labels, [handles.labels[n] for n in hidden]).any()
+            if view.kind == "object" and not visible:
+                continue  # looking views keep the categories they show; random keep all
+            free = renderer.render(view.X_WC, hidden=hidden)
+            truth = ground_truth(category, frame.labels, free.labels, free.depth,
+                                 free.intrinsics, view.X_WC)
+            sample_id = f"{scene_id:06d}-{index:03d}-{category.replace(' ', '_')}"
+            files = sample_files(scene_id, sample_id)
+            write_sample_files(root, files, {
+                "rgb": free.rgb, "depth": free.depth, "labels": free.labels,
+                "target": truth.target, "receptacles": truth.receptacles,
+                "surfaces": truth.surfaces})
+            k = free.intrinsics
+            records.append({
+                "id": sample_id, "scene_id": scene_id, "scene_seed": seed,
+                "room_type": room_type, "split": split, "view_kind": view.kind,
+                "view_index": index, "looked_at": view.looked_at, "category": category,
+                "category_id": OBJECT_CATEGORIES.index(category), "files": files,
+                "width": k.width, "height": k.height,
+                "intrinsics": {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy},
+                "X_WC": view.X_WC.GetAsMatrix4().tolist(),
+                "target_instances": sorted(int(i) for i in np.unique(truth.target) if i),
+                "target_pixels": int((truth.target > 0).sum()),
+                "surface_pixels": int((truth.surfaces > 0).sum()),
+            })
+    return records

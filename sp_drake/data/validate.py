@@ -1,0 +1,100 @@
+"""Check a dataset end to end: every sample's files present and well-formed, instance ids
+consistent with the labels, and the manifest in sync with the scene parts."""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from sp_drake.data.format import (SUFFIX, read_info, read_manifest, read_parts, read_sample,
+                                  scene_dir)
+from sp_drake.errors import DatasetError
+from sp_drake.sim.labels import category_mask
+from sp_drake.vocabulary import valid_receptacles
+
+
+@dataclass(frozen=True)
+class Problem:
+    sample_id: str  # or "scene NNNNNN" / "manifest"
+    message: str
+
+
+def _check_sample(root: Path, record: dict) -> list[str]:
+    try:
+        s = read_sample(root, record)
+    except DatasetError as e:
+        return [str(e)]
+    h, w = record["height"], record["width"]
+    issues = []
+    if s.rgb.shape != (h, w, 3) or s.rgb.dtype != np.uint8:
+        issues.append(f"rgb is {s.rgb.dtype} {s.rgb.shape}, expected uint8 ({h}, {w}, 3)")
+    if s.depth.shape != (h, w) or np.isnan(s.depth).any():
+        issues.append(f"depth is {s.depth.shape} or holds NaN, expected ({h}, {w}) metres")
+    for name in ("labels", "target", "receptacles", "surfaces"):
+        m = getattr(s, name)
+        if m.shape != (h, w):
+            issues.append(f"{name} is {m.shape}, expected ({h}, {w})")
+    if issues:
+        return issues
+    targets = sorted(int(i) for i in np.unique(s.target) if i)
+    if targets != record["target_instances"]:
+        issues.append(f"target ids {targets} differ from the manifest's "
+                      f"{record['target_instances']}")
+    if int((s.target > 0).sum()) != record["target_pixels"]:
+        issues.append("target pixel count differs from the manifest")
+    if not record.get("has_labels", True):
+        return issues  # imported records: ids are 1..K, no render labels to check against
+    if s.target.any() and not category_mask(s.target, [record["category"]])[s.target > 0].all():
+        issues.append(f"target holds instances that are not {record['category']}")
+    rec = s.receptacles > 0
+    if (s.receptacles[rec] != s.labels[rec]).any():
+        issues.append("receptacle ids disagree with the label image")
+    if rec.any() and not category_mask(s.receptacles, valid_receptacles(record["category"]))[
+            rec].all():
+        issues.append("receptacle map holds a receptacle not valid for the category")
+    surf = s.surfaces > 0
+    if (s.surfaces[surf] != s.receptacles[surf]).any():
+        issues.append("surface pixels outside their receptacle instance")
+    return issues
+
+
+def validate_dataset(root, *, progress=None) -> list[Problem]:
+    """All problems found, by sample id; an empty list means the dataset is sound."""
+    root = Path(root)
+    read_info(root)
+    problems: list[Problem] = []
+    parts = read_parts(root)
+    from_parts = {r["id"]: r for p in parts for r in p["samples"]}
+    try:
+        manifest = read_manifest(root)
+    except DatasetError as e:
+        return [Problem("manifest", str(e))]
+    ids = [r["id"] for r in manifest]
+    if len(set(ids)) != len(ids):
+        problems.append(Problem("manifest", "duplicate sample ids"))
+    in_manifest = {r["id"]: r for r in manifest}
+    for sid in sorted(set(from_parts) - set(in_manifest)):
+        problems.append(Problem(sid, "in a scene part but not in manifest.jsonl"))
+    for sid in sorted(set(in_manifest) - set(from_parts)):
+        problems.append(Problem(sid, "in manifest.jsonl but in no scene part"))
+    for sid, r in in_manifest.items():
+        if sid in from_parts and json.dumps(r, sort_keys=True) != json.dumps(
+                from_parts[sid], sort_keys=True):
+            problems.append(Problem(sid, "manifest record differs from its scene part"))
+    done = {p["scene_id"] for p in parts}
+    for d in sorted((root / "samples").glob("*/*")):
+        if d.is_dir() and int(d.name) not in done:
+            problems.append(Problem(f"scene {d.name}", "files of an unfinished scene "
+                                    "(run generate again to finish it)"))
+    iterable = manifest if progress is None else progress(manifest)
+    for record in iterable:
+        for message in _check_sample(root, record):
+            problems.append(Problem(record["id"], message))
+    known = {f"{r['id']}{suffix}" for r in manifest for suffix in SUFFIX.values()}
+    for p in parts:
+        d = scene_dir(root, p["scene_id"])
+        for f in d.glob("*") if d.is_dir() else ():
+            if f.name != "scene.yaml" and f.name not in known:
+                problems.append(Problem(f"scene {p['scene_id']:06d}", f"stray file {f.name}"))
+    return problems

@@ -1,0 +1,22 @@
+"""A tiny generated dataset shared by the data tests (3 scenes, 64x48 renders)."""
+
+import pytest
+
+from sp_drake.data.config import DatasetConfig, ViewpointConfig
+from sp_drake.data.generate import generate_dataset
+from sp_drake.sim.cameras import CameraSpec
+
+
+def tiny_config(scenes: int = 3) -> DatasetConfig:
+    return DatasetConfig(seed=5, scenes=scenes,
+                         splits={"train": 0.34, "val": 0.33, "test": 0.33},
+                         camera=CameraSpec(width=64, height=48),
+                         views=ViewpointConfig(views_per_object=1, candidates_per_object=4,
+                                               random_views_per_scene=1))
+
+
+@pytest.fixture(scope="session")
+def tiny_dataset(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tiny") / "sp"
+    records = generate_dataset(root, tiny_config(), workers=1, progress=False)
+    return root, records

@@ -1,0 +1,113 @@
+"""Generation end to end on tiny scenes: loader round trip, resume after kill -9, validate."""
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from sp_drake.data import scene_samples
+from sp_drake.data.dataset import SPDataset
+from sp_drake.data.format import part_path, read_manifest, read_parts
+from sp_drake.data.generate import count_table, generate_dataset
+from sp_drake.data.validate import validate_dataset
+from sp_drake.errors import DatasetError, SceneError
+from tests.data.conftest import tiny_config
+
+
+def test_tiny_generation_is_valid_and_split_by_scene(tiny_dataset):
+    root, records = tiny_dataset
+    assert records and validate_dataset(root) == []
+    by_scene = {}
+    for r in records:
+        by_scene.setdefault(r["scene_id"], set()).add(r["split"])
+    assert all(len(s) == 1 for s in by_scene.values())  # a scene lives in one split
+    assert {r["split"] for r in records} == {"train", "val", "test"}
+    assert {r["view_kind"] for r in records} == {"object", "random"}
+    assert any(r["target_pixels"] > 0 for r in records)
+    table = count_table(records)
+    assert "cushion" in table and str(len(records)) in table
+
+
+def test_loader_round_trip(tiny_dataset):
+    root, records = tiny_dataset
+    ds = SPDataset(root, "train")
+    assert len(ds) == sum(r["split"] == "train" for r in records)
+    item = ds[0]
+    raw = ds.raw(0)
+    assert item["image"].shape == (3, 48, 64)
+    assert np.array_equal((item["image"].permute(1, 2, 0).numpy() * 255).round(), raw.rgb)
+    assert np.array_equal(item["target"].numpy() > 0, raw.target > 0)
+    assert np.array_equal(item["surfaces"].numpy(), raw.surfaces)
+    assert item["depth"].shape == (1, 48, 64)
+    small = SPDataset(root, "train", size=(24, 32))[0]
+    assert small["image"].shape == (3, 24, 32) and small["target"].shape == (24, 32)
+    assert small["intrinsics"][0, 0] == pytest.approx(item["intrinsics"][0, 0] / 2)
+    with pytest.raises(DatasetError, match="train split only"):
+        SPDataset(root, "val", augment=True)
+
+
+def test_same_config_same_samples(tiny_dataset, tmp_path):
+    root, records = tiny_dataset
+    again = generate_dataset(tmp_path / "again", tiny_config(), progress=False)
+    assert [r["id"] for r in again] == [r["id"] for r in records]
+    assert json.dumps(again, sort_keys=True) == json.dumps(records, sort_keys=True)
+
+
+def test_kill_9_then_resume_finishes_cleanly(tiny_dataset, tmp_path):
+    _, clean = tiny_dataset
+    root = tmp_path / "killed"
+    code = ("import sys; from tests.data.conftest import tiny_config; "
+            "from sp_drake.data.generate import generate_dataset; "
+            f"generate_dataset({str(root)!r}, tiny_config(), progress=False)")
+    proc = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.time() + 120
+    while time.time() < deadline and not part_path(root, 0).is_file():
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert part_path(root, 0).is_file() and not (root / "manifest.jsonl").exists()
+    records = generate_dataset(root, tiny_config(), progress=False)
+    assert sorted(r["id"] for r in records) == sorted(r["id"] for r in clean)
+    assert validate_dataset(root) == []
+
+
+def test_resume_with_another_config_is_refused(tiny_dataset):
+    root, _ = tiny_dataset
+    other = tiny_config()
+    other.seed = 99
+    with pytest.raises(DatasetError, match="another config"):
+        generate_dataset(root, other, progress=False)
+
+
+def test_validate_reports_damage_by_sample(tiny_dataset, tmp_path):
+    src, records = tiny_dataset
+    root = tmp_path / "damaged"
+    shutil.copytree(src, root)
+    a, b, c = records[0], records[1], records[2]
+    (root / a["files"]["target"]).unlink()
+    (root / b["files"]["rgb"]).write_bytes(b"not a png")
+    np.save(root / c["files"]["depth"], np.zeros((3, 3), np.float16))
+    problems = validate_dataset(root)
+    flagged = {p.sample_id for p in problems}
+    assert {a["id"], b["id"], c["id"]} <= flagged
+    lines = (root / "manifest.jsonl").read_text().splitlines()
+    (root / "manifest.jsonl").write_text("\n".join(lines[1:]) + "\n")
+    assert any("not in manifest" in p.message for p in validate_dataset(root))
+
+
+def test_failed_scene_is_recorded_and_skipped(tmp_path, monkeypatch):
+    def impossible(seed, room_type=None):
+        raise SceneError(f"could not lay out a {room_type} for seed {seed}")
+
+    monkeypatch.setattr(scene_samples, "sample_scene", impossible)
+    records = generate_dataset(tmp_path / "failing", tiny_config(scenes=2), progress=False)
+    assert records == []
+    parts = read_parts(tmp_path / "failing")
+    assert [p["status"] for p in parts] == ["failed", "failed"]
+    assert "could not lay out" in parts[0]["error"]
+    assert read_manifest(tmp_path / "failing") == []
