@@ -71,3 +71,29 @@ def test_demo_runs_on_its_defaults(tmp_path):
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "demo" / "cushion" / "overlay.png").is_file()
     assert (tmp_path / "demo" / "scene.yaml").is_file()
+
+
+def test_data_generate_validate_export_import(tmp_path, capsys):
+    root = tmp_path / "sp"
+    assert main(["data", "generate", "--out", str(root), "--scenes", "1", "--width", "48",
+                 "--height", "36", "--splits", "1", "0", "0", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "samples in" in out and "cushion" in out
+    assert main(["data", "validate", str(root)]) == 0
+    assert main(["data", "export-coco", str(root), "--out", str(tmp_path / "coco")]) == 0
+    assert main(["data", "import-coco", str(tmp_path / "coco"), "--out",
+                 str(tmp_path / "back")]) == 0
+    first = json.loads((root / "manifest.jsonl").read_text().splitlines()[0])
+    (root / first["files"]["surfaces"]).unlink()
+    assert main(["data", "validate", str(root)]) == 1
+    assert first["id"] in capsys.readouterr().out
+
+
+def test_data_errors_are_one_line(tmp_path):
+    run = subprocess.run([sys.executable, "-m", "sp_drake.cli", "data", "validate",
+                          str(tmp_path)], capture_output=True, text=True)
+    assert run.returncode == 2 and "not an SP dataset" in run.stderr
+    run = subprocess.run([sys.executable, "-m", "sp_drake.cli", "data", "generate", "--out",
+                          str(tmp_path / "x"), "--splits", "0.5", "0.5", "0.5"],
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and "sum to 1" in run.stderr
