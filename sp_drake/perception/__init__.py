@@ -1,0 +1,1 @@
+"""Semantic-placement perception: SP methods behind one interface, and what they need."""
