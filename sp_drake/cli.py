@@ -5,7 +5,7 @@ import logging
 import sys
 from pathlib import Path
 
-from sp_drake.errors import SPError
+from sp_drake.errors import ConfigError, SPError
 
 logger = logging.getLogger("sp_drake")
 
@@ -106,6 +106,41 @@ def _data_import_coco(args) -> int:
     return 0
 
 
+def _eval(args) -> int:
+    from sp_drake.report import compare
+
+    if args.compare:
+        print(compare(args.compare), end="")
+        return 0
+    if not (args.data and args.method and args.out):
+        raise ConfigError("eval needs --data, --method and --out (or --compare DIRS)")
+    from sp_drake.data.dataset import SPDataset
+    from sp_drake.evaluation import evaluate
+    from sp_drake.perception.methods import make_method
+    from sp_drake.report import write_report
+
+    options = {}
+    if args.method == "prior-detector":
+        options = {"detector": args.detector, "keep": args.keep, "seed": args.seed}
+    elif args.method == "random":
+        options = {"seed": args.seed}
+    elif args.method == "clip-unet":
+        options = {"checkpoint": args.checkpoint}
+    method = make_method(args.method, **options)
+    dataset = SPDataset(args.data, args.split)
+    n = len(dataset) if args.limit is None else min(args.limit, len(dataset))
+    samples = (dataset.raw(i) for i in range(n))
+    evaluation = evaluate(method, samples, mode=args.mode,
+                          progress=not args.quiet and sys.stderr.isatty())
+    config = {"data": str(args.data), "split": args.split, "method": args.method,
+              "options": {k: str(v) for k, v in options.items()}, "mode": args.mode,
+              "images": n}
+    paths = write_report(evaluation, args.out, config=config)
+    print((Path(args.out) / "report.md").read_text(), end="")
+    print("wrote " + ", ".join(str(p) for p in paths.values()))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sp-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -160,6 +195,24 @@ def build_parser() -> argparse.ArgumentParser:
     imp.add_argument("records", help="folder holding <split>/<split>_records.json")
     imp.add_argument("--out", required=True)
     imp.set_defaults(func=_data_import_coco)
+
+    ev = sub.add_parser("eval", help="score an SP method on a dataset split (paper metrics)")
+    ev.add_argument("--data")
+    ev.add_argument("--split", default="val", choices=["train", "val", "test"])
+    ev.add_argument("--method", help="oracle, random, center, prior-detector, vlm, clip-unet")
+    ev.add_argument("--out")
+    ev.add_argument("--detector", default="realistic", choices=["perfect", "realistic"],
+                    help="prior-detector: the simulated detector's realism")
+    ev.add_argument("--keep", default="all", choices=["all", "largest"],
+                    help="prior-detector: all masks (paper) or the largest (official code)")
+    ev.add_argument("--checkpoint", help="clip-unet: a checkpoint folder")
+    ev.add_argument("--mode", default="paper", choices=["paper", "official"])
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--limit", type=int, default=None, help="score the first N samples")
+    ev.add_argument("--quiet", action="store_true")
+    ev.add_argument("--compare", nargs="+", metavar="REPORT_DIR",
+                    help="print one table across report folders instead")
+    ev.set_defaults(func=_eval)
     return parser
 
 

@@ -97,3 +97,18 @@ def test_data_errors_are_one_line(tmp_path):
                           str(tmp_path / "x"), "--splits", "0.5", "0.5", "0.5"],
                          capture_output=True, text=True)
     assert run.returncode == 2 and "sum to 1" in run.stderr
+
+
+def test_eval_writes_a_report_and_compares(tiny_dataset, tmp_path, capsys):
+    root, _ = tiny_dataset
+    for method in ("oracle", "center"):
+        assert main(["eval", "--data", str(root), "--split", "train", "--method", method,
+                     "--out", str(tmp_path / method), "--quiet"]) == 0
+    assert (tmp_path / "oracle" / "metrics.json").is_file()
+    assert json.loads((tmp_path / "oracle" / "metrics.json").read_text())["method"] == "oracle"
+    capsys.readouterr()
+    assert main(["eval", "--compare", str(tmp_path / "oracle"), str(tmp_path / "center")]) == 0
+    table = capsys.readouterr().out
+    assert "| oracle |" in table and "| center |" in table
+    assert main(["eval", "--data", str(root), "--method", "nonsense", "--out",
+                 str(tmp_path / "x")]) == 2

@@ -16,7 +16,7 @@ from sp_drake.data.format import part_path, read_manifest, read_parts
 from sp_drake.data.generate import count_table, generate_dataset
 from sp_drake.data.validate import validate_dataset
 from sp_drake.errors import DatasetError, SceneError
-from tests.data.conftest import tiny_config
+from tests.conftest import tiny_config
 
 
 def test_tiny_generation_is_valid_and_split_by_scene(tiny_dataset):
@@ -61,7 +61,7 @@ def test_same_config_same_samples(tiny_dataset, tmp_path):
 def test_kill_9_then_resume_finishes_cleanly(tiny_dataset, tmp_path):
     _, clean = tiny_dataset
     root = tmp_path / "killed"
-    code = ("import sys; from tests.data.conftest import tiny_config; "
+    code = ("import sys; from tests.conftest import tiny_config; "
             "from sp_drake.data.generate import generate_dataset; "
             f"generate_dataset({str(root)!r}, tiny_config(), progress=False)")
     proc = subprocess.Popen([sys.executable, "-c", code])

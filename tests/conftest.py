@@ -1,4 +1,4 @@
-"""A tiny generated dataset shared by the data tests (3 scenes, 64x48 renders)."""
+"""A tiny generated dataset shared by the tests (3 scenes, 64x48 renders)."""
 
 import pytest
 
