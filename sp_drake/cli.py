@@ -141,6 +141,76 @@ def _eval(args) -> int:
     return 0
 
 
+def _train(args) -> int:
+    import yaml
+
+    from sp_drake.training import TrainConfig, train
+
+    data = {}
+    if args.config:
+        try:
+            data = yaml.safe_load(Path(args.config).read_text()) or {}
+        except (OSError, yaml.YAMLError) as e:
+            raise ConfigError(f"cannot read train config {args.config}: {e}") from None
+        if not isinstance(data, dict):
+            raise ConfigError(f"{args.config}: expected a mapping of TrainConfig fields")
+    model = dict(data.pop("model", None) or {})
+    for flag, key in (("encoder", "encoder"), ("text_encoder", "text_encoder"),
+                      ("clip_weights", "clip_weights")):
+        if getattr(args, flag) is not None:
+            model[key] = getattr(args, flag)
+    if args.size is not None:
+        model["input_size"] = list(args.size)
+    for flag in ("data", "out", "init", "epochs", "batch_size", "lr", "max_steps", "seed"):
+        if getattr(args, flag) is not None:
+            data[flag] = getattr(args, flag)
+    config = TrainConfig.from_dict({**data, "model": model})
+    run = train(config, resume=args.resume, progress=not args.quiet)
+    print(f"trained: {run} (best model in {run / 'best'}, log in {run / 'log.csv'})")
+    return 0
+
+
+def _predict(args) -> int:
+    import numpy as np
+
+    from sp_drake.files import write_npy, write_png
+    from sp_drake.image_io import read_rgb
+    from sp_drake.overlay import overlay
+    from sp_drake.perception.placer import SemanticPlacer
+    from sp_drake.vocabulary import check_object_category
+
+    category = check_object_category(args.object)
+    image = read_rgb(args.image)
+    placer = SemanticPlacer.load(args.checkpoint)
+    prob = placer.predict(image, category)
+    out = Path(args.out)
+    stem = out.with_suffix("")
+    mask = prob > 0.5
+    write_npy(Path(f"{stem}_prob.npy"), prob.astype(np.float32))
+    write_png(Path(f"{stem}_prob.png"), (np.clip(prob, 0, 1) * 255).round().astype(np.uint8))
+    write_png(Path(f"{stem}_mask.png"), mask)
+    write_png(out.with_suffix(".png"), overlay(image, mask, color=(40, 220, 40)))
+    print(f"{category}: {100 * mask.mean():.1f}% of the image is a likely placement; wrote "
+          f"{out.with_suffix('.png')} (overlay), {stem}_prob.png/.npy, {stem}_mask.png")
+    return 0
+
+
+def _model_export(args) -> int:
+    import torch
+
+    from sp_drake.perception.clip_unet import read_model, write_model
+
+    model, meta = read_model(args.source)
+    extra = {k: v for k, v in meta.items() if k not in ("format", "version", "model")}
+    extra["exported_from"] = str(args.source)
+    dtype = {"float16": torch.float16, "bfloat16": torch.bfloat16,
+             "float32": torch.float32}[args.dtype]
+    path = write_model(args.out, model, extra=extra, dtype=dtype)
+    size = (path / "model.safetensors").stat().st_size / 1e6
+    print(f"exported {args.source} -> {path} ({args.dtype}, {size:.1f} MB)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sp-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -213,6 +283,43 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--compare", nargs="+", metavar="REPORT_DIR",
                     help="print one table across report folders instead")
     ev.set_defaults(func=_eval)
+
+    tr = sub.add_parser("train", help="train CLIP-UNet on a dataset (checkpoints every epoch)")
+    tr.add_argument("--config", help="YAML of TrainConfig fields (flags override it)")
+    tr.add_argument("--data")
+    tr.add_argument("--out")
+    tr.add_argument("--resume", action="store_true", help="continue the run in --out exactly")
+    tr.add_argument("--init", help="fine-tune from a saved model (e.g. runs/pretrain/best)")
+    tr.add_argument("--epochs", type=int)
+    tr.add_argument("--max-steps", dest="max_steps", type=int)
+    tr.add_argument("--batch-size", dest="batch_size", type=int)
+    tr.add_argument("--lr", type=float)
+    tr.add_argument("--seed", type=int)
+    tr.add_argument("--size", type=int, nargs=2, metavar=("H", "W"), help="model input size")
+    tr.add_argument("--encoder", choices=["resnet18", "resnet34", "clip-rn50"])
+    tr.add_argument("--text-encoder", dest="text_encoder",
+                    choices=["learned", "clip", "sentence"])
+    tr.add_argument("--clip-weights", dest="clip_weights",
+                    help="local open_clip/OpenAI RN50 weights file (clip encoders)")
+    tr.add_argument("--quiet", action="store_true")
+    tr.set_defaults(func=_train)
+
+    pr = sub.add_parser("predict", help="where could OBJECT go in IMAGE? (probabilities, mask, "
+                                        "overlay)")
+    pr.add_argument("--image", required=True, help="any RGB image file (PNG, JPEG, ...)")
+    pr.add_argument("--object", required=True, help='an object category, e.g. "table lamp"')
+    pr.add_argument("--out", required=True, help="overlay PNG; _prob.png/.npy, _mask.png "
+                                                 "beside it")
+    pr.add_argument("--checkpoint", help="a saved model folder (default: the shipped model)")
+    pr.set_defaults(func=_predict)
+
+    model = sub.add_parser("model", help="saved models").add_subparsers(
+        dest="model_command", required=True)
+    ex = model.add_parser("export", help="re-save a model (e.g. in float16 for shipping)")
+    ex.add_argument("source", help="a saved model folder, e.g. runs/sp_default/best")
+    ex.add_argument("--out", required=True)
+    ex.add_argument("--dtype", default="float16", choices=["float16", "bfloat16", "float32"])
+    ex.set_defaults(func=_model_export)
     return parser
 
 

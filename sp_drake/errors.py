@@ -23,3 +23,7 @@ class ImageError(SPError):
 
 class DatasetError(SPError):
     """A dataset root, manifest or sample that is missing, corrupt or inconsistent."""
+
+
+class CheckpointError(SPError):
+    """A model or weights file that is missing, unreadable or of the wrong kind."""

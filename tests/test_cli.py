@@ -112,3 +112,49 @@ def test_eval_writes_a_report_and_compares(tiny_dataset, tmp_path, capsys):
     assert "| oracle |" in table and "| center |" in table
     assert main(["eval", "--data", str(root), "--method", "nonsense", "--out",
                  str(tmp_path / "x")]) == 2
+
+
+def test_train_then_predict_on_any_image(tiny_dataset, tmp_path, capsys):
+    root, _ = tiny_dataset
+    run = tmp_path / "run"
+    assert main(["train", "--data", str(root), "--out", str(run), "--epochs", "1",
+                 "--batch-size", "2", "--size", "32", "48", "--quiet"]) == 0
+    assert (run / "best" / "config.json").is_file() and (run / "log.csv").is_file()
+    photo = tmp_path / "photo.jpg"
+    cv2.imwrite(str(photo), np.random.default_rng(0).integers(0, 255, (50, 70, 3), np.uint8))
+    out = tmp_path / "lamp.png"
+    assert main(["predict", "--image", str(photo), "--object", "table lamp", "--out", str(out),
+                 "--checkpoint", str(run / "best")]) == 0
+    prob = np.load(tmp_path / "lamp_prob.npy")
+    assert prob.shape == (50, 70) and prob.dtype == np.float32
+    assert ((prob >= 0) & (prob <= 1)).all()
+    assert cv2.imread(str(out)).shape == (50, 70, 3)
+    assert cv2.imread(str(tmp_path / "lamp_mask.png"), cv2.IMREAD_UNCHANGED).shape == (50, 70)
+    assert main(["model", "export", str(run / "best"), "--out", str(tmp_path / "half")]) == 0
+    half = np.load(tmp_path / "lamp_prob.npy")
+    assert main(["predict", "--image", str(photo), "--object", "table lamp", "--out",
+                 str(tmp_path / "half.png"), "--checkpoint", str(tmp_path / "half")]) == 0
+    assert np.abs(np.load(tmp_path / "half_prob.npy") - half).max() < 0.02  # float16 weights
+    assert main(["eval", "--data", str(root), "--split", "val", "--method", "clip-unet",
+                 "--checkpoint", str(run / "best"), "--out", str(tmp_path / "rep"),
+                 "--quiet"]) == 0
+
+
+@pytest.mark.parametrize("args, message", [
+    (["predict", "--image", "NOPE.jpg", "--object", "vase", "--out", "o.png"], "no such file"),
+    (["predict", "--image", "TEXT.jpg", "--object", "vase", "--out", "o.png"],
+     "not a readable image"),
+    (["predict", "--image", "TEXT.jpg", "--object", "spaceship", "--out", "o.png"],
+     "unknown object category"),
+    (["predict", "--image", "TEXT.jpg", "--object", "vase", "--out", "o.png",
+      "--checkpoint", "NOPE"], "checkpoint"),
+])
+def test_predict_bad_input_is_one_line(tmp_path, args, message):
+    (tmp_path / "TEXT.jpg").write_text("this is not an image")
+    cv2.imwrite(str(tmp_path / "OK.png"), np.zeros((8, 8, 3), np.uint8))
+    if "--checkpoint" in args:
+        args = [a.replace("TEXT.jpg", "OK.png") for a in args]
+    run = subprocess.run([sys.executable, "-m", "sp_drake.cli", *args], capture_output=True,
+                         text=True, cwd=tmp_path)
+    assert run.returncode == 2, run.stderr
+    assert message in run.stderr and "Traceback" not in run.stderr

@@ -8,7 +8,7 @@ from sp_drake.perception.sanity_baselines import CenterMethod, RandomMethod
 from sp_drake.perception.vlm import VLMMethod
 from sp_drake.perception.vlm_client import ChatClient, VLMConfig
 
-METHOD_NAMES = ("oracle", "random", "center", "prior-detector", "vlm")
+METHOD_NAMES = ("oracle", "random", "center", "prior-detector", "vlm", "clip-unet")
 
 
 def make_method(name: str, **options):
@@ -17,7 +17,8 @@ def make_method(name: str, **options):
     prior-detector: detector ("perfect" | "realistic" preset, or a Detector), seed (of the
     simulated detector), keep ("all" | "largest"), min_score;
     vlm: prompt ("gpt4v" | "llava"), url, model, api_key_env, timeout_s, max_retries,
-    backoff_s, max_tokens, temperature (unset url/model come from SP_VLM_URL/SP_VLM_MODEL)."""
+    backoff_s, max_tokens, temperature (unset url/model come from SP_VLM_URL/SP_VLM_MODEL);
+    clip-unet: checkpoint (a saved model folder; None = the shipped model), precision."""
     try:
         if name == "oracle":
             return OracleMethod(**options)
@@ -31,6 +32,10 @@ def make_method(name: str, **options):
             if isinstance(detector, str):
                 detector = SegmentationDetector(realism_preset(detector), seed=seed)
             return PriorDetectorMethod(detector=detector, **options)
+        elif name == "clip-unet":
+            from sp_drake.perception.placer import SemanticPlacer
+
+            return SemanticPlacer.load(options.pop("checkpoint", None), **options)
         elif name == "vlm":
             prompt = options.pop("prompt", "gpt4v")
             return VLMMethod(ChatClient(VLMConfig.from_env(**options)), prompt=prompt)

@@ -21,6 +21,7 @@ from pydrake.systems.sensors import RgbdSensor
 
 from sp_drake.sim.cameras import CameraSpec, look_from, render_cameras
 from sp_drake.sim.free_space import free_spots
+from sp_drake.sim.llvm_guard import load_triton_first
 from sp_drake.sim.scene_builder import SceneHandles, add_scene
 from sp_drake.sim.scene_spec import SceneSpec
 from sp_drake.sim.stretch import (HEAD_CAMERA, Stretch, StretchConfig, add_stretch,
@@ -118,6 +119,7 @@ def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
     stretch = (add_stretch(plant, scene_graph, config=_placed(config.stretch, scene))
                if config.with_robot else None)
     plant.Finalize()
+    load_triton_first()
     scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_params()))
 
     sensors = {}

@@ -1,0 +1,207 @@
+"""CLIP-UNet (paper "Learning Object Placement Affordance"; shapes of the official code),
+its typed configuration, and its saved form (safetensors weights + JSON config).
+
+Decoder, widths for clip-rn50 (the resnet encoders scale them by `decoder_scale`, 1/4):
+3x3 conv 2048->1024 + ReLU; before each of the first three Up blocks the text embedding is
+projected (Linear) to the current width (1024, 512, 256), tiled over H x W and multiplied in;
+Up = bilinear x2, pad, concat [skip, x], two 3x3 conv+BN+ReLU (2048->512 with layer3,
+1024->256 with layer2, 512->128 with layer1); three bottleneck stages (64, 32, 16 ch) each
+followed by x2 upsampling; 1x1 conv to one channel; bilinear resize to the input size.
+"""
+
+import json
+import logging
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import torch
+import torch.nn.functional as F
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save
+from torch import nn
+
+from sp_drake.errors import CheckpointError, ConfigError
+from sp_drake.files import atomic_write_bytes, atomic_write_text
+from sp_drake.perception.encoders import ENCODER_CHANNELS, build_encoder
+from sp_drake.perception.text_encoders import CategoryText
+
+log = logging.getLogger(__name__)
+
+FORMAT = "sp_drake.clip_unet"
+WEIGHTS_FILE = "model.safetensors"
+CONFIG_FILE = "config.json"
+
+
+@dataclass
+class ModelConfig:
+    """Everything that defines a CLIP-UNet; saved beside its weights."""
+
+    encoder: str = "resnet18"  # clip-rn50 | resnet18 | resnet34
+    text_encoder: str = "learned"  # clip | sentence | learned
+    prompt: str = "a photo of a {}"  # template for the clip / sentence text encoders
+    input_size: tuple[int, int] = (240, 320)  # (H, W) the network sees
+    learned_text_dim: int = 256
+    decoder_scale: float = 0.0  # decoder widths relative to the official; 0: encoder's own
+    bn_drift: bool = False  # clip-rn50 only: let frozen BN statistics drift (official code)
+    clip_weights: str = ""  # local CLIP RN50 checkpoint (clip-rn50 encoder / clip text)
+    clip_random_init: bool = False  # tests only: CLIP towers with random weights
+
+    def scale(self) -> float:
+        return self.decoder_scale or ENCODER_CHANNELS[self.encoder][3] / 2048
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "ModelConfig":
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ConfigError(f"model config: unknown fields {sorted(unknown)}")
+        data = dict(data)
+        if "input_size" in data:
+            data["input_size"] = tuple(int(v) for v in data["input_size"])
+        return cls(**data)
+
+
+def _conv_bn_relu(cin: int, cout: int) -> list[nn.Module]:
+    return [nn.Conv2d(cin, cout, 3, padding=1, bias=False), nn.BatchNorm2d(cout),
+            nn.ReLU(inplace=True)]
+
+
+class Up(nn.Module):
+    """Bilinear x2, pad to the skip's size, concat [skip, x], two 3x3 conv+BN+ReLU."""
+
+    def __init__(self, cin: int, cout: int):
+        super().__init__()
+        self.conv = nn.Sequential(*_conv_bn_relu(cin, cin // 2), *_conv_bn_relu(cin // 2, cout))
+
+    def forward(self, x, skip):
+        x = F.interpolate(x, scale_factor=2, mode="bilinear", align_corners=True)
+        dy, dx = skip.shape[-2] - x.shape[-2], skip.shape[-1] - x.shape[-1]
+        x = F.pad(x, [dx // 2, dx - dx // 2, dy // 2, dy - dy // 2])
+        return self.conv(torch.cat([skip, x], dim=1))
+
+
+class Bottleneck(nn.Module):
+    """Residual 1x1 -> 3x3 -> 1x1 block (projection shortcut when the width changes)."""
+
+    def __init__(self, cin: int, cout: int):
+        super().__init__()
+        self.body = nn.Sequential(nn.Conv2d(cin, cout, 1), nn.ReLU(inplace=True),
+                                  nn.Conv2d(cout, cout, 3, padding=1), nn.ReLU(inplace=True),
+                                  nn.Conv2d(cout, cout, 1))
+        self.shortcut = nn.Conv2d(cin, cout, 1) if cin != cout else nn.Identity()
+
+    def forward(self, x):
+        return F.relu(self.body(x) + self.shortcut(x))
+
+
+def _stage(cin: int, cout: int) -> nn.Sequential:
+    return nn.Sequential(Bottleneck(cin, cout), Bottleneck(cout, cout),
+                         nn.Upsample(scale_factor=2, mode="bilinear", align_corners=True))
+
+
+class CLIPUNet(nn.Module):
+    """(image B x 3 x H x W in [0, 1], category ids B) -> placement logits B x 1 x H x W.
+
+    `pretrained=False` skips reading CLIP weights / text models (the frozen parts start
+    random or zero): for a model whose full state is loaded from a checkpoint next."""
+
+    def __init__(self, config: ModelConfig, *, pretrained: bool = True):
+        super().__init__()
+        self.config = config
+        random_clip = config.clip_random_init or not pretrained
+        self.encoder = build_encoder(config.encoder, clip_weights="" if random_clip
+                                     else config.clip_weights,
+                                     clip_random_init=random_clip, bn_drift=config.bn_drift)
+        self.text = CategoryText(config.text_encoder, prompt=config.prompt,
+                                 learned_dim=config.learned_text_dim,
+                                 clip_weights=config.clip_weights,
+                                 clip_random_init=config.clip_random_init,
+                                 pretrained=pretrained)
+        c1, c2, c3, c4 = self.encoder.channels
+        s = config.scale()
+
+        def w(c: int) -> int:
+            return max(1, round(c * s))
+        self.conv1 = nn.Sequential(nn.Conv2d(c4, w(1024), 3, padding=1, bias=False),
+                                   nn.ReLU(inplace=True))
+        self.text_proj = nn.ModuleList([nn.Linear(self.text.dim, w(c)) for c in (1024, 512, 256)])
+        self.ups = nn.ModuleList([Up(c3 + w(1024), w(512)), Up(c2 + w(512), w(256)),
+                                  Up(c1 + w(256), w(128))])
+        self.head = nn.Sequential(_stage(w(128), w(64)), _stage(w(64), w(32)),
+                                  _stage(w(32), w(16)), nn.Conv2d(w(16), 1, 1))
+
+    def forward(self, image: torch.Tensor, category_ids: torch.Tensor) -> torch.Tensor:
+        feats = self.encoder(image)
+        text = self.text(category_ids)
+        x = self.conv1(feats[3])
+        for proj, up, skip in zip(self.text_proj, self.ups, feats[2::-1]):
+            x = x * proj(text).to(x.dtype)[:, :, None, None]
+            x = up(x, skip)
+        x = self.head(x)
+        return F.interpolate(x, size=image.shape[-2:], mode="bilinear", align_corners=False)
+
+
+def cpu_has_bf16() -> bool:
+    """Whether this CPU runs bf16 natively (AMX / AVX-512 BF16), where it is 2-4x faster."""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return False
+    return "amx_bf16" in flags or "avx512_bf16" in flags
+
+
+def use_bf16(precision: str) -> bool:
+    if precision not in ("auto", "fp32", "bf16"):
+        raise ConfigError(f"precision {precision!r}: expected auto, fp32 or bf16")
+    return precision == "bf16" or (precision == "auto" and cpu_has_bf16())
+
+
+def write_model(path, model: CLIPUNet, extra: dict | None = None,
+                dtype: torch.dtype = torch.float32) -> Path:
+    """Save `model` as `path/model.safetensors` + `path/config.json` (each atomically).
+    `dtype` may halve the file for shipping (bfloat16 / float16); loading casts back."""
+    path = Path(path)
+    tensors = {k: (v.to(dtype) if v.is_floating_point() else v).contiguous()
+               for k, v in model.state_dict().items()}
+    atomic_write_bytes(path / WEIGHTS_FILE, save(tensors))
+    meta = {"format": FORMAT, "version": 1, "model": asdict(model.config), **(extra or {})}
+    atomic_write_text(path / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
+    return path
+
+
+def read_model_config(path) -> dict:
+    """The JSON beside a saved model (its "model" entry is a ModelConfig)."""
+    file = Path(path) / CONFIG_FILE
+    try:
+        meta = json.loads(file.read_text())
+    except FileNotFoundError:
+        raise CheckpointError(f"checkpoint {path}: no {CONFIG_FILE} (expected a folder "
+                              f"holding {WEIGHTS_FILE} and {CONFIG_FILE})") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise CheckpointError(f"checkpoint {path}: cannot read {CONFIG_FILE} ({e})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise CheckpointError(f"checkpoint {path}: {CONFIG_FILE} is not a {FORMAT} config")
+    return meta
+
+
+def read_model(path) -> tuple[CLIPUNet, dict]:
+    """Load a saved model (eval mode, float32) and its JSON; CheckpointError when the
+    folder is missing, corrupt or does not match its config. Never unpickles."""
+    meta = read_model_config(path)
+    try:
+        config = ModelConfig.from_dict(meta["model"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise CheckpointError(f"checkpoint {path}: bad model config ({e})") from None
+    model = CLIPUNet(config, pretrained=False)
+    file = Path(path) / WEIGHTS_FILE
+    try:
+        state = load_file(file)
+        model.load_state_dict({k: v.float() if v.is_floating_point() else v
+                               for k, v in state.items()})
+    except FileNotFoundError:
+        raise CheckpointError(f"checkpoint {path}: no {WEIGHTS_FILE}") from None
+    except (OSError, RuntimeError, SafetensorError) as e:
+        raise CheckpointError(f"checkpoint {path}: cannot load {WEIGHTS_FILE} "
+                              f"({str(e).splitlines()[0]})") from None
+    log.info("loaded %s (%s encoder, %s text)", path, config.encoder, config.text_encoder)
+    return model.eval(), meta

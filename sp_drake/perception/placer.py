@@ -1,0 +1,81 @@
+"""`SemanticPlacer`: a trained CLIP-UNet as an SP method — RGB image of any size and an
+object category in, float32 placement probabilities at the image's size out."""
+
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from sp_drake.errors import CheckpointError, SPError
+from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
+from sp_drake.perception.sp_method import check_inputs
+from sp_drake.vocabulary import OBJECT_CATEGORIES
+
+# The shipped model: <repo>/models/sp_default (next to the package folder).
+DEFAULT_MODEL = Path(__file__).resolve().parents[2] / "models" / "sp_default"
+
+
+class SemanticPlacer:
+    name = "clip-unet"
+
+    def __init__(self, model: CLIPUNet, *, source: str = "", precision: str = "auto",
+                 batch_size: int = 8):
+        self.model = model.eval()
+        self.source = source
+        self.bf16 = use_bf16(precision)
+        self.batch_size = batch_size
+        if self.bf16:
+            self.model = self.model.to(memory_format=torch.channels_last)
+
+    @classmethod
+    def load(cls, path=None, **kwargs) -> "SemanticPlacer":
+        """The model saved at `path` (a folder with model.safetensors + config.json; a
+        training run's `best/`), or the shipped default when `path` is None."""
+        if path is None:
+            path = DEFAULT_MODEL
+            if not (path / "config.json").is_file():
+                raise CheckpointError(f"the shipped model {path} is missing; train one "
+                                      "with `sp-drake train` or pass a checkpoint path")
+        model, _ = read_model(path)
+        return cls(model, source=str(path), **kwargs)
+
+    def config(self) -> dict:
+        return {"name": self.name, "checkpoint": self.source, "bf16": self.bf16,
+                **asdict(self.model.config)}
+
+    def predict(self, image: np.ndarray, category: str, **context) -> np.ndarray:
+        """float32 H x W probabilities for `category` on `image` (H x W x 3 uint8 RGB);
+        the SP-method interface (context such as depth is not used)."""
+        return self.predict_batch([image], [category])[0]
+
+    def predict_batch(self, images, categories) -> list[np.ndarray]:
+        """One probability map per (image, category) pair; images may differ in size."""
+        if len(images) != len(categories):
+            raise SPError(f"{len(images)} images but {len(categories)} categories")
+        checked = [check_inputs(im, c) for im, c in zip(images, categories)]
+        out = []
+        for start in range(0, len(checked), self.batch_size):
+            chunk = checked[start:start + self.batch_size]
+            x = torch.stack([self._to_input(im) for im, _ in chunk])
+            ids = torch.tensor([OBJECT_CATEGORIES.index(c) for _, c in chunk])
+            if self.bf16:
+                x = x.contiguous(memory_format=torch.channels_last)
+            with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16,
+                                                 enabled=self.bf16):
+                logits = self.model(x, ids).float()
+            for (im, _), lg in zip(chunk, logits):
+                lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
+                                   align_corners=False)
+                out.append(torch.sigmoid(lg[0, 0]).numpy().astype(np.float32))
+        return out
+
+    def _to_input(self, image: np.ndarray) -> torch.Tensor:
+        """3 x h x w float in [0, 1] at the model's input size, resized as SPDataset does."""
+        x = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1).float()[None] / 255
+        size = tuple(self.model.config.input_size)
+        if x.shape[-2:] != size:
+            x = F.interpolate(x, size=size, mode="bilinear", align_corners=False,
+                              antialias=True)
+        return x[0]

@@ -1,0 +1,429 @@
+"""Training CLIP-UNet: soft dice loss, the loop, per-epoch validation and checkpoints.
+
+A run folder holds `log.csv` + `log.png` (per-epoch loss and val TrP / RSP / RSR),
+`checkpoints/step-NNNNNNN/` (the last two: model + optimizer state, written atomically) and
+`best/` (the model with the best val TrP so far; what `SemanticPlacer.load` and `--init`
+read). The run is a pure function of its config: sample order and augmentation derive from
+(seed, epoch, index), the learning rate from the step, so `resume` continues exactly.
+Validation scores the prediction at the model's input size (maps resized nearest), a
+training-time monitor; `sp_drake.evaluation` gives the paper's figures at native size.
+"""
+
+import io
+import json
+import logging
+import math
+import shutil
+import sys
+import time
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+import torch.nn.functional as F
+from safetensors import SafetensorError
+from safetensors.torch import load_file, save
+from torch.utils.data import DataLoader, Dataset
+from tqdm import tqdm
+
+from sp_drake.data.augment import AugmentConfig, augment
+from sp_drake.data.dataset import SPDataset
+from sp_drake.errors import CheckpointError, ConfigError
+from sp_drake.files import atomic_write_bytes, atomic_write_text
+from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, read_model, use_bf16,
+                                           write_model)
+from sp_drake.vocabulary import FLOOR_OBJECTS
+
+log = logging.getLogger(__name__)
+
+KEEP_CHECKPOINTS = 2
+LOG_FIELDS = ("epoch", "step", "lr", "train_loss", "val_loss", "val_trp", "val_rsp", "val_rsr",
+              "val_samples", "seconds")
+
+
+@dataclass
+class TrainConfig:
+    data: str = "data/sp"  # dataset root (train and val splits)
+    out: str = "runs/sp"  # run folder
+    model: ModelConfig = field(default_factory=ModelConfig)
+    init: str = ""  # a saved model to fine-tune from (its model config is used)
+    batch_size: int = 16
+    epochs: int = 10
+    max_steps: int = 0  # stop after this many steps (0: run all epochs); the lr schedule
+    #                     still spans `epochs`, so a stopped run resumes exactly
+    optimizer: str = "adamw"  # adamw | sgd (momentum 0.9)
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    schedule: str = "cosine"  # cosine | step (x gamma every step_every steps)
+    warmup_steps: int = 100
+    step_every: int = 1000
+    gamma: float = 0.1
+    grad_clip: float = 1.0  # max gradient norm (0: off)
+    bce_weight: float = 0.0  # loss = dice + bce_weight * BCE
+    seed: int = 0
+    precision: str = "auto"  # auto (bf16 where the CPU has it) | fp32 | bf16
+    augment: bool = True
+    preload: bool = True  # decode the train split into memory once
+    num_workers: int = 0
+    val_limit: int = 0  # validate on this many evenly spaced val samples (0: all)
+    eval_every: int = 1  # epochs
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "TrainConfig":
+        unknown = set(data) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ConfigError(f"train config: unknown fields {sorted(unknown)}")
+        data = dict(data)
+        if isinstance(data.get("model"), dict):
+            data["model"] = ModelConfig.from_dict(data["model"])
+        return cls(**data)
+
+
+def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
+    """Soft dice loss, per sample over H x W, averaged over the batch. An empty target
+    gives 1 - eps / (sum(p) + eps): it still pushes the prediction to zero."""
+    p = torch.sigmoid(logits.float()).flatten(1)
+    t = target.float().flatten(1)
+    dice = (2 * (p * t).sum(1) + eps) / (p.sum(1) + t.sum(1) + eps)
+    return (1 - dice).mean()
+
+
+def learning_rate(step: int, config: TrainConfig, total_steps: int) -> float:
+    """Linear warm-up, then cosine decay to 0 over the run or x gamma every step_every."""
+    if step < config.warmup_steps:
+        return config.lr * (step + 1) / config.warmup_steps
+    if config.schedule == "cosine":
+        t = (step - config.warmup_steps) / max(1, total_steps - config.warmup_steps)
+        return config.lr * 0.5 * (1 + math.cos(math.pi * min(1.0, t)))
+    if config.schedule == "step":
+        return config.lr * config.gamma ** (step // config.step_every)
+    raise ConfigError(f"schedule {config.schedule!r}: expected cosine or step")
+
+
+class InMemorySplit(Dataset):
+    """A split decoded once at the model's input size (image uint8), augmented on the fly
+    with SPDataset's seeding: same (seed, epoch, index), same augmentation. Only a split
+    kept for `scoring` holds the instance maps; a train split keeps its target mask."""
+
+    def __init__(self, source: SPDataset, indices, *, augment: bool, seed: int,
+                 scoring: bool = False, progress: bool = False):
+        self.augment, self.seed, self.epoch = augment, seed, 0
+        self.items = []
+        for i in tqdm(indices, desc=f"loading {source.split}", disable=not progress):
+            s = source[i]
+            item = {"image": (s["image"] * 255).round().to(torch.uint8),
+                    "target": s["target"].to(torch.uint8),
+                    "category": s["category"], "category_id": s["category_id"]}
+            if scoring:
+                item["target_instances"] = s["target_instances"].to(torch.int32)
+                item["surfaces"] = s["surfaces"].to(torch.int32)
+            self.items.append(item)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def set_epoch(self, epoch: int) -> None:
+        self.epoch = epoch
+
+    def __getitem__(self, index: int) -> dict:
+        s = self.items[index]
+        image, target = s["image"].float() / 255, s["target"]
+        if self.augment:
+            g = torch.Generator().manual_seed(
+                int(np.random.SeedSequence([self.seed, self.epoch, index]).generate_state(1)[0]))
+            image, maps = augment(image, {"target": target}, g, AugmentConfig())
+            target = maps["target"]
+        return {"image": image, "target": target.float(), "category_id": s["category_id"]}
+
+
+def _region_scorer():
+    """`sp_drake.metrics.score_regions` when present, else a minimal paper-mode scorer."""
+    try:
+        from sp_drake.metrics import score_regions
+        return lambda prob, gt: score_regions(prob, gt)
+    except ImportError:
+        return _minimal_score
+
+
+def _minimal_score(prob: np.ndarray, gt: np.ndarray):
+    """Paper mode: 8-connected predicted regions, hit when IoP >= 0.5 (precision, recall)."""
+    n, comp = cv2.connectedComponents((prob > 0.5).astype(np.uint8), connectivity=8)
+    ids = np.unique(gt[gt > 0])
+    hits = np.zeros((n - 1, len(ids)), bool)
+    for p in range(1, n):
+        region = comp == p
+        hits[p - 1] = [(gt[region] == g).sum() >= 0.5 * region.sum() for g in ids]
+    tp, fp = int(hits.any(0).sum()), int((~hits.any(1)).sum())
+    precision = tp / (tp + fp) if n > 1 else float("nan")
+    recall = tp / len(ids) if len(ids) else float("nan")
+    return type("Score", (), {"precision": precision, "recall": recall})
+
+
+def validate(model: CLIPUNet, val: InMemorySplit, *, batch_size: int, bf16: bool) -> dict:
+    """Mean val dice loss, TrP, RSP and RSR (means over the images where each is defined)."""
+    score = _region_scorer()
+    model.eval()
+    losses, trp, rsp, rsr = [], [], [], []
+    with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+        for start in range(0, len(val), batch_size):
+            items = val.items[start:start + batch_size]
+            image = torch.stack([s["image"] for s in items]).float() / 255
+            ids = torch.tensor([s["category_id"] for s in items])
+            if bf16:
+                image = image.contiguous(memory_format=torch.channels_last)
+            logits = model(image, ids).float()
+            for s, lg in zip(items, logits):
+                target = s["target_instances"].numpy()
+                losses.append(float(dice_loss(lg[None], torch.from_numpy(target > 0)[None])))
+                prob = torch.sigmoid(lg[0]).numpy()
+                trp.append(score(prob, target).precision)
+                if s["category"] not in FLOOR_OBJECTS:  # no receptacle: no RSP / RSR
+                    r = score(prob, s["surfaces"].numpy())
+                    rsp.append(r.precision)
+                    rsr.append(r.recall)
+    return {"val_loss": _mean(losses), "val_trp": _mean(trp), "val_rsp": _mean(rsp),
+            "val_rsr": _mean(rsr), "val_samples": len(val)}
+
+
+def _mean(values) -> float:
+    """Mean over the defined (finite) values; NaN when none is."""
+    values = np.asarray(values, float)
+    return float(values[np.isfinite(values)].mean()) if np.isfinite(values).any() else float("nan")
+
+
+def _flatten(obj, prefix: str, tensors: dict):
+    """A JSON-able copy of `obj` with its tensors moved into `tensors` (for safetensors)."""
+    if isinstance(obj, torch.Tensor):
+        tensors[prefix] = obj.detach().contiguous()
+        return {"__tensor__": prefix}
+    if isinstance(obj, dict):
+        return {"__items__": [[k, _flatten(v, f"{prefix}.{k}", tensors)] for k, v in obj.items()]}
+    if isinstance(obj, (list, tuple)):
+        return [_flatten(v, f"{prefix}.{i}", tensors) for i, v in enumerate(obj)]
+    return obj
+
+
+def _unflatten(obj, tensors: dict):
+    if isinstance(obj, dict) and "__tensor__" in obj:
+        return tensors[obj["__tensor__"]]
+    if isinstance(obj, dict):
+        return {k: _unflatten(v, tensors) for k, v in obj["__items__"]}
+    if isinstance(obj, list):
+        return [_unflatten(v, tensors) for v in obj]
+    return obj
+
+
+def _write_dir_atomically(path: Path, write) -> None:
+    """Write a folder through a temporary sibling and renames; an old `path` is replaced
+    only once the new one is complete."""
+    tmp = path.with_name(f".{path.name}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    write(tmp)
+    old = path.with_name(f".{path.name}.old")
+    if path.exists():
+        shutil.rmtree(old, ignore_errors=True)
+        path.rename(old)
+    tmp.rename(path)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def write_checkpoint(path: Path, model: CLIPUNet, optimizer, state: dict) -> None:
+    """Model (model.safetensors + config.json, `state` inside) and the optimiser state and
+    RNG (optimizer.safetensors + optimizer.json)."""
+    def write(tmp: Path):
+        write_model(tmp, model, extra=state)
+        tensors = {}
+        meta = _flatten({"optimizer": optimizer.state_dict(),
+                         "torch_rng": torch.get_rng_state()}, "s", tensors)
+        atomic_write_bytes(tmp / "optimizer.safetensors", save(tensors))
+        atomic_write_text(tmp / "optimizer.json", json.dumps(meta) + "\n")
+    _write_dir_atomically(path, write)
+
+
+def read_checkpoint(path: Path) -> tuple[CLIPUNet, dict, dict]:
+    """(model, its config.json, {"optimizer": state_dict, "torch_rng": tensor})."""
+    model, meta = read_model(path)
+    try:
+        tensors = load_file(path / "optimizer.safetensors")
+        extra = _unflatten(json.loads((path / "optimizer.json").read_text()), tensors)
+    except (OSError, SafetensorError, json.JSONDecodeError, KeyError, TypeError,
+            ValueError) as e:
+        raise CheckpointError(f"checkpoint {path}: cannot read the optimiser state ({e})") \
+            from None
+    return model, meta, extra
+
+
+def latest_checkpoint(out) -> Path | None:
+    steps = sorted((Path(out) / "checkpoints").glob("step-*"))
+    return steps[-1] if steps else None
+
+
+def _build_optimizer(model: CLIPUNet, config: TrainConfig):
+    params = [p for p in model.parameters() if p.requires_grad]
+    if config.optimizer == "adamw":
+        return torch.optim.AdamW(params, lr=config.lr, weight_decay=config.weight_decay,
+                                 foreach=True)
+    if config.optimizer == "sgd":
+        return torch.optim.SGD(params, lr=config.lr, momentum=0.9,
+                               weight_decay=config.weight_decay)
+    raise ConfigError(f"optimizer {config.optimizer!r}: expected adamw or sgd")
+
+
+def _epoch_batches(n: int, batch_size: int, seed: int, epoch: int) -> list[list[int]]:
+    g = torch.Generator().manual_seed(
+        int(np.random.SeedSequence([seed, epoch, 7]).generate_state(1)[0]))
+    order = torch.randperm(n, generator=g).tolist()
+    return [order[i:i + batch_size] for i in range(0, n - batch_size + 1, batch_size)]
+
+
+def _write_log(out: Path, history: list[dict]) -> None:
+    lines = [",".join(LOG_FIELDS)]
+    lines += [",".join(str(row.get(k, "")) for k in LOG_FIELDS) for row in history]
+    atomic_write_text(out / "log.csv", "\n".join(lines) + "\n")
+    import matplotlib
+    matplotlib.use("Agg")
+    from matplotlib import pyplot as plt
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.5))
+    epochs = [r["epoch"] for r in history]
+    for key in ("train_loss", "val_loss"):
+        a.plot(epochs, [r.get(key, float("nan")) for r in history], marker="o", label=key)
+    for key in ("val_trp", "val_rsp", "val_rsr"):
+        b.plot(epochs, [r.get(key, float("nan")) for r in history], marker="o", label=key[4:])
+    a.set(xlabel="epoch", ylabel="dice loss")
+    b.set(xlabel="epoch", ylabel="val", ylim=(0, 1))
+    for ax in (a, b):
+        ax.legend()
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    atomic_write_bytes(out / "log.png", buf.getvalue())
+
+
+def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -> Path:
+    """Train (or, with `resume`, continue the run in `config.out`); returns the run folder.
+    `config.init` starts from a saved model's weights (fine-tuning, fresh optimiser)."""
+    out = Path(config.out)
+    bf16 = use_bf16(config.precision)
+    progress = progress and sys.stderr.isatty()
+    torch.manual_seed(config.seed)
+    ckpt = latest_checkpoint(out) if resume else None
+    if resume and ckpt is None:
+        log.warning("resume: no checkpoint in %s; starting a new run", out)
+    if ckpt is not None:
+        model, meta, extra = read_checkpoint(ckpt)
+        same = asdict(model.config) == asdict(ModelConfig.from_dict(asdict(config.model)))
+        if not same and not config.init:
+            raise ConfigError(f"resume: the model config differs from {ckpt}'s")
+        config = replace(config, model=model.config)
+        state = {k: meta[k] for k in ("epoch", "batch", "step", "history", "best_trp",
+                                      "loss_sum", "loss_count", "seconds")}
+        log.info("resuming %s at step %d", ckpt, state["step"])
+    elif config.init:
+        model, _ = read_model(config.init)
+        config = replace(config, model=model.config)
+        log.info("fine-tuning from %s", config.init)
+    else:
+        model = CLIPUNet(config.model)
+    if ckpt is None:
+        state = {"epoch": 0, "batch": 0, "step": 0, "history": [], "best_trp": -1.0,
+                 "loss_sum": 0.0, "loss_count": 0, "seconds": 0.0}
+    optimizer = _build_optimizer(model, config)
+    if ckpt is not None:
+        optimizer.load_state_dict(extra["optimizer"])
+        torch.set_rng_state(extra["torch_rng"])
+    if bf16:
+        model = model.to(memory_format=torch.channels_last)
+
+    size = tuple(config.model.input_size)
+    train_src = SPDataset(config.data, "train", augment=config.augment and not config.preload,
+                          size=size, seed=config.seed)
+    if len(train_src) < config.batch_size:
+        raise ConfigError(f"{config.data}: {len(train_src)} train samples, fewer than "
+                          f"batch_size {config.batch_size}")
+    train_set = (InMemorySplit(train_src, range(len(train_src)), augment=config.augment,
+                               seed=config.seed, progress=progress)
+                 if config.preload else train_src)
+    val_src = SPDataset(config.data, "val", size=size)
+    n_val = len(val_src) if not config.val_limit else min(config.val_limit, len(val_src))
+    val_idx = np.linspace(0, len(val_src) - 1, n_val).round().astype(int) if n_val else []
+    val_set = InMemorySplit(val_src, sorted(set(val_idx)), augment=False, seed=0,
+                            scoring=True, progress=progress)
+
+    per_epoch = len(train_set) // config.batch_size
+    total = per_epoch * config.epochs  # the schedule spans the epochs; max_steps cuts it short
+    stop_at = min(total, config.max_steps) if config.max_steps else total
+    bar = tqdm(total=stop_at, initial=state["step"], desc="train", disable=not progress)
+    t0 = time.perf_counter() - state["seconds"]
+    stop = state["step"] >= stop_at
+    while not stop and state["epoch"] < config.epochs:
+        epoch = state["epoch"]
+        train_set.set_epoch(epoch)
+        batches = _epoch_batches(len(train_set), config.batch_size, config.seed, epoch)
+        loader = DataLoader(train_set, batch_sampler=batches[state["batch"]:],
+                            num_workers=config.num_workers)
+        model.train()
+        for batch in loader:
+            lr = learning_rate(state["step"], config, total)
+            for group in optimizer.param_groups:
+                group["lr"] = lr
+            image = batch["image"]
+            if bf16:
+                image = image.contiguous(memory_format=torch.channels_last)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                logits = model(image, batch["category_id"])
+            loss = dice_loss(logits, batch["target"][:, None])
+            if config.bce_weight:
+                loss = loss + config.bce_weight * F.binary_cross_entropy_with_logits(
+                    logits.float(), batch["target"][:, None])
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            if config.grad_clip:
+                torch.nn.utils.clip_grad_norm_(model.parameters(), config.grad_clip)
+            optimizer.step()
+            state["step"] += 1
+            state["batch"] += 1
+            state["loss_sum"] += loss.item()
+            state["loss_count"] += 1
+            bar.update(1)
+            bar.set_postfix(loss=f"{loss.item():.3f}", lr=f"{lr:.2e}")
+            if state["step"] >= stop_at:
+                stop = True
+                break
+        epoch_done = state["batch"] >= per_epoch
+        if epoch_done or stop:
+            _end_of_epoch(out, model, optimizer, config, state, val_set, bf16,
+                          epoch_done, time.perf_counter() - t0)
+    bar.close()
+    return out
+
+
+def _end_of_epoch(out: Path, model, optimizer, config: TrainConfig, state: dict, val_set,
+                  bf16: bool, epoch_done: bool, seconds: float) -> None:
+    """Validate, log, keep the best model and write the checkpoint."""
+    row = {"epoch": state["epoch"] + 1, "step": state["step"],
+           "lr": optimizer.param_groups[0]["lr"],
+           "train_loss": state["loss_sum"] / max(1, state["loss_count"]),
+           "seconds": round(seconds, 1)}
+    if len(val_set) and (not epoch_done or (state["epoch"] + 1) % config.eval_every == 0):
+        row.update(validate(model, val_set, batch_size=config.batch_size, bf16=bf16))
+    state["history"].append(row)
+    if epoch_done:
+        state.update(epoch=state["epoch"] + 1, batch=0, loss_sum=0.0, loss_count=0)
+    state["seconds"] = seconds
+    trp = row.get("val_trp", float("nan"))
+    train_meta = {"train": asdict(config), **state, "val": row}
+    if np.isfinite(trp) and trp > state["best_trp"]:
+        state["best_trp"] = train_meta["best_trp"] = trp
+        _write_dir_atomically(out / "best", lambda p: write_model(p, model, extra=train_meta))
+        log.info("new best val TrP %.3f at step %d", trp, state["step"])
+    write_checkpoint(out / "checkpoints" / f"step-{state['step']:07d}", model, optimizer,
+                     train_meta)
+    for old in sorted((out / "checkpoints").glob("step-*"))[:-KEEP_CHECKPOINTS]:
+        shutil.rmtree(old, ignore_errors=True)
+    _write_log(out, state["history"])
+    log.info("epoch %d step %d: %s", row["epoch"], state["step"],
+             ", ".join(f"{k} {v:.4g}" for k, v in row.items() if isinstance(v, float)))
