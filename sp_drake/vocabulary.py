@@ -71,15 +71,37 @@ LLM_PRIOR_RECEPTACLES: dict[str, tuple[str, ...]] = {
 
 FLOOR_OBJECTS: frozenset[str] = frozenset({"trash can"})
 
+# Common names users type for the nine categories (plurals of both are accepted too).
+OBJECT_ALIASES: dict[str, str] = {
+    "pillow": "cushion", "throw pillow": "cushion", "sofa cushion": "cushion",
+    "couch cushion": "cushion",
+    "plant": "potted plant", "houseplant": "potted plant", "house plant": "potted plant",
+    "pot plant": "potted plant", "flower pot": "potted plant",
+    "novel": "book", "paperback": "book", "hardcover": "book",
+    "flower vase": "vase",
+    "clock": "alarm clock", "desk clock": "alarm clock", "bedside clock": "alarm clock",
+    "notebook computer": "laptop", "laptop computer": "laptop",
+    "lamp": "table lamp", "desk lamp": "table lamp", "bedside lamp": "table lamp",
+    "toaster oven": "toaster",
+    "bin": "trash can", "garbage can": "trash can", "trash bin": "trash can",
+    "waste bin": "trash can", "wastebasket": "trash can", "dustbin": "trash can",
+    "rubbish bin": "trash can", "garbage bin": "trash can",
+}
+
 
 def check_object_category(name: str) -> str:
-    """Return `name` normalised, or raise CategoryError listing the known objects."""
+    """The category `name` means (case, spacing, plurals and OBJECT_ALIASES forgiven), or
+    CategoryError listing what is accepted."""
     key = " ".join(str(name).strip().lower().split())
-    if key not in OBJECT_CATEGORIES:
-        raise CategoryError(
-            f"unknown object category {name!r}; expected one of: {', '.join(OBJECT_CATEGORIES)}"
-        )
-    return key
+    for candidate in (key, key[:-1] if key.endswith("s") else None,
+                      key[:-2] if key.endswith("es") else None):
+        if candidate in OBJECT_CATEGORIES:
+            return candidate
+        if candidate in OBJECT_ALIASES:
+            return OBJECT_ALIASES[candidate]
+    raise CategoryError(
+        f"unknown object category {name!r}; expected one of: {', '.join(OBJECT_CATEGORIES)}"
+        f" (or a synonym: {', '.join(sorted(OBJECT_ALIASES))})")
 
 
 def canonical_receptacle(name: str) -> str:

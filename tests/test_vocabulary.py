@@ -22,8 +22,8 @@ def test_synonyms_map_to_built_kinds():
 
 
 def test_unknown_names_raise_clear_errors():
-    with pytest.raises(CategoryError, match="unknown object category 'sofa cushion'"):
-        check_object_category("sofa cushion")
+    with pytest.raises(CategoryError, match="unknown object category 'sofa throne'"):
+        check_object_category("sofa throne")
     with pytest.raises(SPError, match="unknown receptacle"):
         canonical_receptacle("window sill")
     assert check_object_category("  Table   Lamp ") == "table lamp"
@@ -33,3 +33,20 @@ def test_placement_table_covers_exactly_the_evaluation_pairs():
     expected = {(c, r) for c in OBJECT_CATEGORIES if c not in FLOOR_OBJECTS
                 for r in valid_receptacles(c)}
     assert set(RULES) == expected
+
+
+@pytest.mark.parametrize("name, category", [
+    ("pillow", "cushion"), ("Sofa Cushion", "cushion"), ("houseplant", "potted plant"),
+    ("plant", "potted plant"), ("clock", "alarm clock"), ("notebook computer", "laptop"),
+    ("lamp", "table lamp"), ("bin", "trash can"), ("garbage can", "trash can"),
+    ("books", "book"), ("vases", "vase"), ("cushions", "cushion"), ("pillows", "cushion"),
+    ("table lamps", "table lamp"),
+])
+def test_synonyms_and_plurals(name, category):
+    assert check_object_category(name) == category
+
+
+def test_unknown_name_lists_what_is_accepted():
+    with pytest.raises(CategoryError) as e:
+        check_object_category("spaceship")
+    assert "cushion" in str(e.value) and "pillow" in str(e.value)
