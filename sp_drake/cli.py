@@ -25,7 +25,7 @@ def _scene_sample(args) -> int:
     return 0
 
 
-def _render(scene, out: Path, camera_arg: str | None, width: int, height: int) -> None:
+def _render(scene, out: Path, camera_arg: str | None, width: int, height: int):
     from sp_drake.sim.cameras import CameraSpec, parse_camera_arg
     from sp_drake.sim.render_files import category_dir_name, write_view
     from sp_drake.sim.renderer import SceneRenderer
@@ -43,6 +43,7 @@ def _render(scene, out: Path, camera_arg: str | None, width: int, height: int) -
               f"receptacles {int((t.receptacles > 0).sum()):6d} px   "
               f"surfaces {int((t.surfaces > 0).sum()):6d} px   "
               f"-> {out / category_dir_name(category) / 'overlay.png'}")
+    return view
 
 
 def _scene_render(args) -> int:
@@ -60,7 +61,17 @@ def _demo(args) -> int:
     scene = sample_scene(args.seed, "living_room")
     save_scene(scene, out / "scene.yaml")
     print(f"sampled a living room (seed {args.seed}) -> {out / 'scene.yaml'}")
-    _render(scene, out, None, args.width, args.height)
+    view = _render(scene, out, None, args.width, args.height)
+    from sp_drake.demo import demo_categories, write_predictions
+    from sp_drake.perception.placer import SemanticPlacer
+
+    if args.checkpoint is None and not SemanticPlacer.has_default():
+        print("no shipped model in models/sp_default: skipping the predictions "
+              "(train one with `sp-drake train --config models/sp_default/train.yaml`)")
+        return 0
+    placer = SemanticPlacer.load(args.checkpoint)
+    for category, path in write_predictions(out, view, placer, demo_categories(view)).items():
+        print(f"  {category:13s} shipped model -> {path} (ground truth | prediction)")
     return 0
 
 
@@ -211,6 +222,34 @@ def _model_export(args) -> int:
     return 0
 
 
+def _inpaint_build(args) -> int:
+    from sp_drake.data.inpaint.build import build_dataset
+    from sp_drake.data.inpaint.config import InpaintConfig
+    from sp_drake.data.validate import validate_dataset
+
+    config = InpaintConfig(seed=args.seed, inpainter=args.inpainter,
+                           inpaint_weights=args.inpaint_weights or "", enhance=args.enhance,
+                           enhance_weights=args.enhance_weights or "", dilate=args.dilate,
+                           max_mask_fraction=args.max_mask_fraction,
+                           distractors=list(args.distractors),
+                           targets_per_image=args.targets_per_image,
+                           val_fraction=args.val_fraction, splits=args.splits)
+    s = build_dataset(args.out, config, images=args.images, annotations=args.annotations,
+                      from_sim=args.from_sim, workers=args.workers,
+                      progress=not args.quiet and sys.stderr.isatty())
+    print(f"{s['sources']} source images: {s['ok']} used, {s['skipped']} without objects to "
+          f"remove, {s['failed']} failed; {s['samples']} samples in {args.out}")
+    print(f"filter: {s['discarded']} of {s['inpainted']} inpaintings discarded")
+    if "truly_failed" in s:
+        print(f"filter vs simulator truth: caught {s['caught']} of {s['truly_failed']} "
+              f"failed removals, {s['false_alarms']} good ones discarded")
+    problems = validate_dataset(args.out)
+    for p in problems:
+        print(f"{p.sample_id}: {p.message}")
+    print(f"validate: {len(problems)} problem(s)")
+    return 1 if problems else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sp-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -221,6 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="out/demo")
     demo.add_argument("--width", type=int, default=640)
     demo.add_argument("--height", type=int, default=480)
+    demo.add_argument("--checkpoint", help="a saved model (default: the shipped model)")
     demo.set_defaults(func=_demo)
 
     scene = sub.add_parser("scene", help="sample and render scenes").add_subparsers(
@@ -320,6 +360,41 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--out", required=True)
     ex.add_argument("--dtype", default="float16", choices=["float16", "bfloat16", "float32"])
     ex.set_defaults(func=_model_export)
+    inpaint = sub.add_parser("inpaint", help="web-image pipeline: inpainted SP samples from "
+                                             "photos or renders").add_subparsers(
+        dest="inpaint_command", required=True)
+    ib = inpaint.add_parser("build", help="detect, remove (inpaint), filter, enhance, write "
+                                          "a dataset (resumes an interrupted run)")
+    src = ib.add_mutually_exclusive_group(required=True)
+    src.add_argument("--images", help="a folder of photos (objects from --annotations)")
+    src.add_argument("--from-sim", dest="from_sim", metavar="ROOT",
+                     help="a generated dataset: re-render its views, labels as detections")
+    ib.add_argument("--annotations", help="COCO instances JSON for the photos (file_name = "
+                                          "path under --images, or the bare name)")
+    ib.add_argument("--out", required=True)
+    ib.add_argument("--inpainter", default="telea", choices=["telea", "ns", "lama", "sd"])
+    ib.add_argument("--inpaint-weights", dest="inpaint_weights",
+                    help="lama: TorchScript file; sd: local diffusers inpainting folder")
+    ib.add_argument("--enhance", nargs="+", default=["noise-denoise", "img2img"],
+                    choices=["noise-denoise", "img2img", "none"],
+                    help="one sample per enhancer per inpainting (default: the paper's two)")
+    ib.add_argument("--enhance-weights", dest="enhance_weights",
+                    help="local diffusers img2img folder: SDEdit / SD img2img enhancers")
+    ib.add_argument("--dilate", type=float, default=0.02,
+                    help="grow masks by this fraction of the shorter image side")
+    ib.add_argument("--max-mask-fraction", dest="max_mask_fraction", type=float, default=0.10,
+                    help="never inpaint an instance covering more of the image")
+    ib.add_argument("--distractors", type=int, nargs=2, default=[1, 4], metavar=("MIN", "MAX"))
+    ib.add_argument("--targets-per-image", dest="targets_per_image", type=int, default=1,
+                    help="target categories per image (0: every eligible one)")
+    ib.add_argument("--val-fraction", dest="val_fraction", type=float, default=0.0,
+                    help="photos: share of images put in the val split")
+    ib.add_argument("--splits", nargs="+", default=["train", "val", "test"],
+                    choices=["train", "val", "test"], help="--from-sim: source splits used")
+    ib.add_argument("--workers", type=int, default=2)
+    ib.add_argument("--seed", type=int, default=0)
+    ib.add_argument("--quiet", action="store_true", help="no progress bar")
+    ib.set_defaults(func=_inpaint_build)
     return parser
 
 

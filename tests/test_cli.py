@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from sp_drake.cli import main
+from sp_drake.perception.placer import SemanticPlacer
 from sp_drake.sim.scene_spec import load_scene
 
 
@@ -71,6 +72,11 @@ def test_demo_runs_on_its_defaults(tmp_path):
     assert run.returncode == 0, run.stderr
     assert (tmp_path / "demo" / "cushion" / "overlay.png").is_file()
     assert (tmp_path / "demo" / "scene.yaml").is_file()
+    if SemanticPlacer.has_default():
+        assert (tmp_path / "demo" / "cushion" / "prediction.png").is_file()
+        assert "shipped model ->" in run.stdout
+    else:
+        assert "no shipped model" in run.stdout
 
 
 def test_data_generate_validate_export_import(tmp_path, capsys):

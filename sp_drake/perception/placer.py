@@ -29,13 +29,18 @@ class SemanticPlacer:
         if self.bf16:
             self.model = self.model.to(memory_format=torch.channels_last)
 
+    @staticmethod
+    def has_default() -> bool:
+        """Whether the shipped model is present."""
+        return (DEFAULT_MODEL / "config.json").is_file()
+
     @classmethod
     def load(cls, path=None, **kwargs) -> "SemanticPlacer":
         """The model saved at `path` (a folder with model.safetensors + config.json; a
         training run's `best/`), or the shipped default when `path` is None."""
         if path is None:
             path = DEFAULT_MODEL
-            if not (path / "config.json").is_file():
+            if not cls.has_default():
                 raise CheckpointError(f"the shipped model {path} is missing; train one "
                                       "with `sp-drake train` or pass a checkpoint path")
         model, _ = read_model(path)
