@@ -159,14 +159,24 @@ def use_bf16(precision: str) -> bool:
 def write_model(path, model: CLIPUNet, extra: dict | None = None,
                 dtype: torch.dtype = torch.float32) -> Path:
     """Save `model` as `path/model.safetensors` + `path/config.json` (each atomically).
-    `dtype` may halve the file for shipping (bfloat16 / float16); loading casts back."""
+    `dtype` may halve the file for shipping (bfloat16 / float16); loading casts back.
+    BatchNorm statistics and any tensor beyond the dtype's range stay float32 (a running
+    variance of ~8e5 is inf in float16 and ruins the model)."""
     path = Path(path)
-    tensors = {k: (v.to(dtype) if v.is_floating_point() else v).contiguous()
+    tensors = {k: (v.to(dtype) if _narrowable(k, v, dtype) else v).contiguous()
                for k, v in model.state_dict().items()}
     atomic_write_bytes(path / WEIGHTS_FILE, save(tensors))
     meta = {"format": FORMAT, "version": 1, "model": asdict(model.config), **(extra or {})}
     atomic_write_text(path / CONFIG_FILE, json.dumps(meta, indent=2) + "\n")
     return path
+
+
+def _narrowable(name: str, tensor: torch.Tensor, dtype: torch.dtype) -> bool:
+    if not tensor.is_floating_point() or dtype == tensor.dtype:
+        return False
+    if name.endswith(("running_mean", "running_var")):
+        return False
+    return bool(tensor.abs().max() < torch.finfo(dtype).max / 2) if tensor.numel() else True
 
 
 def read_model_config(path) -> dict:

@@ -178,3 +178,22 @@ def test_placer_rejects_bad_inputs(placer, tmp_path, monkeypatch):
     monkeypatch.setattr(placer_module, "DEFAULT_MODEL", tmp_path / "absent")
     with pytest.raises(CheckpointError, match="shipped model"):
         SemanticPlacer.load()
+
+
+def test_half_precision_export_keeps_batchnorm_statistics(tmp_path):
+    from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig, read_model, write_model
+
+    torch.manual_seed(0)
+    model = CLIPUNet(ModelConfig(encoder="resnet18", text_encoder="learned",
+                                 input_size=(32, 48))).eval()
+    bn = next(m for m in model.modules() if isinstance(m, torch.nn.BatchNorm2d))
+    bn.running_var.fill_(8e5)  # beyond float16's range, as a trained decoder can have
+    x, ids = torch.rand(1, 3, 32, 48), torch.tensor([2])
+    with torch.no_grad():
+        reference = torch.sigmoid(model(x, ids))
+    write_model(tmp_path / "half", model, dtype=torch.float16)
+    loaded, _ = read_model(tmp_path / "half")
+    with torch.no_grad():
+        half = torch.sigmoid(loaded(x, ids))
+    assert torch.isfinite(half).all()
+    assert (half - reference).abs().max() < 0.02
