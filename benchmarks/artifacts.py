@@ -204,7 +204,7 @@ def main() -> None:
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({
-        "benchmark": "artifacts", "machine": machine_info(), "args": vars(args),
+        "benchmark": "artifacts", "machine": machine_info(), "args": {**vars(args), "out": os.path.relpath(args.out, REPO)},
         "command": "python benchmarks/artifacts.py " + " ".join(sys.argv[1:]),
         "samples": {"clean_train": n_clean["train"], "val": n_clean["val"],
                     "inpainted_train": len(read_manifest(raw)),
