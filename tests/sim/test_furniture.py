@@ -24,13 +24,9 @@ from sp_drake.sim.labels import encode_label
 from sp_drake.sim.objects import OBJECT_SIZE_RANGES, build_object
 from sp_drake.sim.parts import add_model_body, spatial_inertia
 from sp_drake.vocabulary import RECEPTACLE_CATEGORIES
+from tests.sim.test_objects import FRACTIONS, size_at
 
-FRACTIONS = (0.0, 0.5, 1.0)
 SURFACE_NAMES = {"couch": ["seat"], "armchair": ["seat"], "bed": ["mattress"]}
-
-
-def size_at(ranges, f):
-    return tuple(lo + f * (hi - lo) for lo, hi in ranges)
 
 
 def build(kind, f=0.5):
