@@ -67,8 +67,11 @@ def _room_parts(spec: SceneSpec) -> tuple[list[Part], list[Part]]:
     return floor, walls
 
 
-def add_scene(plant, spec: SceneSpec, *, name: str = "scene") -> SceneHandles:
-    """Add the room, furniture (welded) and objects (free bodies at their poses)."""
+def add_scene(plant, spec: SceneSpec, *, name: str = "scene",
+              static_objects: bool = False) -> SceneHandles:
+    """Add the room, furniture (welded) and objects (free bodies at their poses; welded
+    where they rest with `static_objects`, which makes a contact step ~10x cheaper for
+    simulations where nothing is meant to move them)."""
     check_scene_geometry(validate_scene(spec))
     instance = plant.AddModelInstance(name)
     handles = SceneHandles(model_instance=instance)
@@ -89,7 +92,10 @@ def add_scene(plant, spec: SceneSpec, *, name: str = "scene") -> SceneHandles:
         model = build_object(o.category, tuple(o.size), tuple(o.color), tuple(o.accent))
         body = plant.AddRigidBody(o.name, instance, spatial_inertia(model))
         add_parts(plant, body, model.parts, label=labels[o.name], name=f"{name}/{o.name}")
-        plant.SetDefaultFloatingBaseBodyPose(body, _pose(o.xyz, o.yaw))
+        if static_objects:
+            plant.WeldFrames(world.body_frame(), body.body_frame(), _pose(o.xyz, o.yaw))
+        else:
+            plant.SetDefaultFloatingBaseBodyPose(body, _pose(o.xyz, o.yaw))
         handles.bodies[o.name] = body
         handles.object_names.append(o.name)
         handles.categories[o.name] = o.category

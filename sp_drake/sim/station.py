@@ -19,7 +19,9 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import RgbdSensor
 
+from sp_drake.errors import ConfigError
 from sp_drake.sim.cameras import CameraSpec, look_from, render_cameras
+from sp_drake.sim.carried_object import CarriedObject, CarriedObjectSpec, add_carried_object
 from sp_drake.sim.free_space import free_spots
 from sp_drake.sim.llvm_guard import load_triton_first
 from sp_drake.sim.scene_builder import SceneHandles, add_scene
@@ -49,6 +51,10 @@ class StationConfig:
     head_camera: CameraSpec = field(default_factory=lambda: replace(HEAD_CAMERA))
     with_head_camera: bool = True
     world_cameras: list[WorldCamera] = field(default_factory=list)
+    # Weld the scene's objects where they rest (see `add_scene`).
+    static_objects: bool = False
+    # An object held in the gripper (needs the robot); None: empty-handed.
+    carried: CarriedObjectSpec | None = None
 
 
 @dataclass
@@ -61,6 +67,7 @@ class Station:
     scene: SceneHandles
     stretch: Stretch | None
     sensors: dict[str, RgbdSensor]
+    carried: CarriedObject | None = None
 
 
 def render_params() -> RenderEngineVtkParams:
@@ -115,9 +122,13 @@ def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
         MultibodyPlantConfig(time_step=config.time_step,
                              discrete_contact_approximation=config.discrete_contact_approximation),
         builder)
-    scene_handles = add_scene(plant, scene)
+    scene_handles = add_scene(plant, scene, static_objects=config.static_objects)
     stretch = (add_stretch(plant, scene_graph, config=_placed(config.stretch, scene))
                if config.with_robot else None)
+    if config.carried is not None and stretch is None:
+        raise ConfigError("a carried object needs the robot (with_robot: true)")
+    carried = (add_carried_object(plant, scene_graph, stretch, config.carried)
+               if config.carried is not None else None)
     plant.Finalize()
     load_triton_first()
     scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_params()))
@@ -147,4 +158,4 @@ def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
     diagram = builder.Build()
     diagram.set_name("sp_drake_station")
     return Station(diagram=diagram, plant=plant, scene_graph=scene_graph, scene=scene_handles,
-                   stretch=stretch, sensors=sensors)
+                   stretch=stretch, sensors=sensors, carried=carried)
