@@ -250,6 +250,63 @@ def _inpaint_build(args) -> int:
     return 1 if problems else 0
 
 
+def _esp_episodes(args) -> int:
+    from sp_drake.esp.episodes import make_episodes, save_episodes
+
+    episodes = make_episodes(scenes=args.scenes, per_scene=args.per_scene, split=args.split,
+                             seed=args.seed, categories=args.categories)
+    save_episodes(episodes, args.out)
+    scenes = len({e.scene_id for e in episodes.episodes})
+    print(f"wrote {len(episodes.episodes)} episodes in {scenes} {args.split} scenes to {args.out}")
+    return 0
+
+
+def _esp_options(args) -> dict:
+    if args.sp_method == "prior-detector":
+        return {"detector": args.detector, "seed": args.seed}
+    if args.sp_method == "clip-unet":
+        return {"checkpoint": args.checkpoint}
+    if args.sp_method == "random":
+        return {"seed": args.seed}
+    return {}
+
+
+def _esp_run(args) -> int:
+    from sp_drake.esp.batch import make_esp_method, run_and_write, run_batch
+    from sp_drake.esp.config import EspConfig
+    from sp_drake.esp.episodes import load_episodes
+    from sp_drake.esp.summary import write_summary
+
+    episodes = load_episodes(args.episodes)
+    if args.limit is not None:
+        episodes.episodes = episodes.episodes[:args.limit]
+    config = EspConfig()
+    options = _esp_options(args)
+    run_batch(episodes, method_name=args.sp_method, out=args.out, method_options=options,
+              workers=args.workers, config=config,
+              progress=not args.quiet and sys.stderr.isatty())
+    if args.meshcat_episode:
+        from pydrake.geometry import StartMeshcat
+
+        chosen = [e for e in episodes.episodes if e.episode_id == args.meshcat_episode]
+        if not chosen:
+            raise ConfigError(f"no episode {args.meshcat_episode!r} in {args.episodes}")
+        run_and_write(chosen[0], make_esp_method(args.sp_method, **options),
+                      method_name=args.sp_method, out=args.out, config=config,
+                      meshcat=StartMeshcat())
+    _, table = write_summary(args.out)
+    print(table, end="")
+    return 0
+
+
+def _esp_summary(args) -> int:
+    from sp_drake.esp.summary import write_summary
+
+    _, table = write_summary(args.out)
+    print(table, end="")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sp-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -395,7 +452,44 @@ def build_parser() -> argparse.ArgumentParser:
     ib.add_argument("--seed", type=int, default=0)
     ib.add_argument("--quiet", action="store_true", help="no progress bar")
     ib.set_defaults(func=_inpaint_build)
+    _add_esp(sub)
     return parser
+
+
+def _add_esp(sub) -> None:
+    from sp_drake.esp.batch import ESP_METHODS
+    from sp_drake.esp.episodes import ESP_CATEGORIES
+
+    esp = sub.add_parser("esp", help="embodied semantic placement: the Stretch explores, "
+                         "maps, drives and places").add_subparsers(dest="esp_command",
+                                                                   required=True)
+    ep = esp.add_parser("episodes", help="write eSP episodes on held-out dataset scenes")
+    ep.add_argument("--scenes", type=int, default=10)
+    ep.add_argument("--per-scene", type=int, default=10)
+    ep.add_argument("--split", default="test", choices=("train", "val", "test"))
+    ep.add_argument("--seed", type=int, default=0)
+    ep.add_argument("--categories", nargs="+", default=list(ESP_CATEGORIES),
+                    help="object categories (default: the paper's eight)")
+    ep.add_argument("--out", type=Path, required=True)
+    ep.set_defaults(func=_esp_episodes)
+    run = esp.add_parser("run", help="run episodes with an SP method (skips finished ones)")
+    run.add_argument("--episodes", type=Path, required=True)
+    run.add_argument("--sp-method", default="oracle", choices=ESP_METHODS)
+    run.add_argument("--checkpoint", type=Path, default=None,
+                     help="clip-unet model folder (default: the shipped model)")
+    run.add_argument("--detector", default="realistic", choices=("perfect", "realistic"),
+                     help="prior-detector's simulated detector")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--workers", type=int, default=1)
+    run.add_argument("--limit", type=int, default=None, help="only the first N episodes")
+    run.add_argument("--meshcat-episode", default=None,
+                     help="also record this episode in Meshcat (HTML under meshcat/)")
+    run.add_argument("--out", type=Path, required=True)
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(func=_esp_run)
+    summary = esp.add_parser("summary", help="the tables of a (partial) run folder")
+    summary.add_argument("--out", type=Path, required=True)
+    summary.set_defaults(func=_esp_summary)
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,73 @@
+"""Typed configuration of the embodied task: the camera, rates, budgets and the constants
+of the explore -> navigate -> place policy (defaults follow the paper's appendix and
+HomeRobot's place heuristic where they give a number)."""
+
+from dataclasses import dataclass, field
+
+from sp_drake.errors import ConfigError
+from sp_drake.perception.semantic_map import MapConfig
+from sp_drake.planning.arm_mpc import MPCConfig
+from sp_drake.planning.base_controller import FollowerConfig
+from sp_drake.planning.base_planner import PlannerConfig
+from sp_drake.sim.cameras import CameraSpec
+
+
+@dataclass
+class ExploreConfig:
+    """Frontier exploration: a panoramic turn first, then frontiers until the step budget
+    (SP frames) is spent or none is left; a head-pan sweep at every frontier reached."""
+
+    max_steps: int = 60
+    head_tilt: float = -0.55  # rad while exploring and driving
+    sweep_pan: float = 1.2  # rad each side of ahead
+    min_frontier_cells: int = 6
+    max_frontier_tries: int = 3
+
+
+@dataclass
+class PlaceConfig:
+    """The place heuristic (HomeRobot): find SP points near the robot, take the centre of
+    the largest flat slab, face it, close in, turn the arm to it, IK above it, drop."""
+
+    head_tilt: float = -0.85
+    min_points: int = 30
+    max_distance: float = 1.3  # m from the base, SP points farther are ignored
+    min_height: float = 0.1  # m; SP points lower are the floor (except floor objects)
+    max_height: float = 1.4
+    slab_xy_radius: float = 0.20
+    slab_z_tol: float = 0.015
+    approach_distance: float = 0.385  # drive forward while farther than this
+    release_clearance: float = 0.15  # grasp centre above the point (at least)
+    object_clearance: float = 0.04  # the object's bottom above the point (at least)
+    turn_step_deg: float = 30.0
+    max_turns: int = 12
+    joint_tolerance: float = 0.02
+    waypoint_timeout: float = 8.0  # s per arm waypoint
+    settle_time: float = 2.0  # s after release before judging
+
+
+@dataclass
+class EspConfig:
+    # The head camera defaults to the SP dataset's camera so learned SP methods see images
+    # like those they were trained on; CameraSpec(360, 640, 69) is the real D435 portrait.
+    camera: CameraSpec = field(default_factory=lambda: CameraSpec(width=320, height=240))
+    perception_period: float = 0.5  # s between SP frames (one "step")
+    control_period: float = 0.1  # s between policy updates
+    time_step: float = 0.01  # s, plant (SAP)
+    max_sim_time: float = 150.0  # s, then the episode times out
+    navigation_margin: float = 0.2  # m from the SP region to the robot's footprint
+    map: MapConfig = field(default_factory=MapConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    follower: FollowerConfig = field(default_factory=FollowerConfig)
+    mpc: MPCConfig = field(default_factory=lambda: MPCConfig(dt=0.1))  # = control_period
+    explore: ExploreConfig = field(default_factory=ExploreConfig)
+    place: PlaceConfig = field(default_factory=PlaceConfig)
+
+    def check(self) -> "EspConfig":
+        self.camera.check()
+        for name in ("perception_period", "control_period", "time_step", "max_sim_time"):
+            if getattr(self, name) <= 0:
+                raise ConfigError(f"esp config: {name} must be > 0, got {getattr(self, name)}")
+        if self.control_period < self.time_step:
+            raise ConfigError("esp config: control_period must be at least time_step")
+        return self

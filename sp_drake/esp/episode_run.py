@@ -1,0 +1,176 @@
+"""One eSP episode, simulated start to finish: build the diagram, advance it, let go of the
+object when the policy says so, let it settle, judge it.
+
+The simulator is advanced in short chunks because letting go switches the grasp weld off,
+a change to the plant's context that no system may make from inside the diagram. Anything
+that goes wrong inside an episode becomes a named failure of that episode (the policy's
+own modes, or ``error`` with the exception for a fault of the software), never an
+exception out of `run_episode`.
+"""
+
+import logging
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from sp_drake.errors import SPError
+from sp_drake.esp.config import EspConfig
+from sp_drake.esp.diagram import EspDiagram, build_esp_diagram
+from sp_drake.esp.episodes import Episode, episode_scene
+from sp_drake.esp.judge import REST_SPEED, classify, is_success, measure_placement
+from sp_drake.esp.policy import PolicyMemory
+
+logger = logging.getLogger(__name__)
+
+CHUNK = 0.1  # s of simulated time between checks of the policy's status
+MAX_SETTLE = 3.0  # s the object may take to come to rest after the policy is done
+
+
+@dataclass
+class EpisodeResult:
+    """What an episode's JSON holds (SI units; times in seconds)."""
+
+    episode_id: str
+    scene_id: int
+    room_type: str
+    category: str
+    method: str
+    success: bool = False
+    failure: str = ""  # "", navigation, place, wrong_sp, timeout, perception, error
+    reason: str = ""
+    steps: int = 0  # SP frames processed
+    path_length: float = 0.0
+    sim_time: float = 0.0
+    wall_time: float = 0.0
+    coverage_m2: float = 0.0  # explored floor area
+    room_area_m2: float = 0.0
+    place_point: list[float] | None = None
+    placement: dict | None = None
+    events: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)  # wall seconds per component
+
+
+@dataclass
+class EpisodeRun:
+    """The result plus what the top-down map figure needs."""
+
+    result: EpisodeResult
+    memory: PolicyMemory | None = None
+    semantic_map: object = None
+    scene: object = None
+
+
+def run_episode(episode: Episode, method, *, method_name: str = "",
+                config: EspConfig | None = None, meshcat=None) -> EpisodeRun:
+    config = config or EspConfig()
+    result = EpisodeResult(episode_id=episode.episode_id, scene_id=episode.scene_id,
+                           room_type=episode.room_type, category=episode.category,
+                           method=method_name or getattr(method, "name", "?"))
+    start = time.perf_counter()
+    run = EpisodeRun(result=result)
+    try:
+        _simulate(episode, method, config, meshcat, run)
+    except (SPError, RuntimeError, ValueError, FloatingPointError) as e:
+        logger.warning("episode %s failed with an error: %s", episode.episode_id, e)
+        logger.debug("%s", traceback.format_exc())
+        result.success, result.failure = False, "error"
+        result.reason = f"{type(e).__name__}: {e}"
+    result.wall_time = time.perf_counter() - start
+    result.timings["total"] = result.wall_time
+    return run
+
+
+def _simulate(episode: Episode, method, config: EspConfig, meshcat, run: EpisodeRun) -> None:
+    result = run.result
+    scene, carried = episode_scene(episode)
+    run.scene = scene
+    result.room_area_m2 = scene.room.width * scene.room.depth
+    t0 = time.perf_counter()
+    esp = build_esp_diagram(scene, category=episode.category, carried=carried,
+                            start=episode.start, method=method, config=config, meshcat=meshcat)
+    result.timings["build"] = time.perf_counter() - t0
+    simulator = Simulator(esp.diagram)
+    context = simulator.get_mutable_context()
+    esp.initialize(context)
+    if meshcat is not None:
+        meshcat.StartRecording(set_visualizations_while_recording=False)
+    simulator.Initialize()
+    frames = _FrameLog()
+    released = False
+    t = 0.0
+    memory = _status(esp, context)
+    while not memory.done and t < config.max_sim_time - 1e-9:
+        t = min(t + CHUNK, config.max_sim_time)
+        simulator.AdvanceTo(t)
+        frames.add(esp.diagram.GetOutputPort("sp_frame").Eval(context))
+        memory = _status(esp, context)
+        if memory.release and not released:
+            plant = esp.station.plant
+            esp.station.carried.release(plant, plant.GetMyMutableContextFromRoot(context))
+            released = True
+    timed_out = not memory.done
+    if released:
+        _settle(simulator, esp, context)
+    if meshcat is not None:
+        meshcat.StopRecording()
+        meshcat.PublishRecording()
+    placement = measure_placement(esp.station, context, released=released)
+    semantic_map = esp.diagram.GetOutputPort("map").Eval(context)
+    success = is_success(episode.category, scene, placement)
+    goal_xy = (semantic_map.grid.centres(np.argwhere(memory.goal_region))
+               if memory.goal_region is not None else None)
+    result.success = success
+    result.failure = classify(episode.category, scene, success=success,
+                              policy_failure=memory.failure, timed_out=timed_out,
+                              place_point=memory.place_point, goal_points_xy=goal_xy)
+    result.reason = "" if success else (memory.reason or
+                                        ("time budget spent" if timed_out else
+                                         f"object came to rest on {placement.supports}"))
+    result.steps = memory.frames_seen
+    result.path_length = _path_length(memory.trace)
+    result.sim_time = float(context.get_time())
+    result.coverage_m2 = float(semantic_map.explored().sum()) * semantic_map.grid.resolution ** 2
+    result.place_point = None if memory.place_point is None else [
+        round(float(v), 4) for v in memory.place_point]
+    result.placement = asdict(placement)
+    result.events = [list(e) for e in memory.events]
+    result.timings.update(render=frames.render_s, sp=frames.predict_s,
+                          mapping=semantic_map.integrate_s, planning=memory.planning_s,
+                          control=memory.control_s)
+    run.memory, run.semantic_map = memory, semantic_map
+
+
+def _status(esp: EspDiagram, context) -> PolicyMemory:
+    return esp.diagram.GetOutputPort("status").Eval(context)
+
+
+def _settle(simulator, esp: EspDiagram, context) -> None:
+    """Advance until the released object is at rest (or MAX_SETTLE has passed)."""
+    plant, body = esp.station.plant, esp.station.carried.body
+    end = context.get_time() + MAX_SETTLE
+    while context.get_time() < end - 1e-9:
+        simulator.AdvanceTo(min(context.get_time() + CHUNK, end))
+        V = plant.EvalBodySpatialVelocityInWorld(plant.GetMyContextFromRoot(context), body)
+        if np.linalg.norm(V.translational()) < REST_SPEED / 2:
+            return
+
+
+def _path_length(trace) -> float:
+    xy = np.array([p[1:3] for p in trace]) if trace else np.zeros((0, 2))
+    return float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum()) if len(xy) > 1 else 0.0
+
+
+class _FrameLog:
+    """Sums the per-frame timings of the SP frames seen (each counted once)."""
+
+    def __init__(self):
+        self.last, self.render_s, self.predict_s = -1, 0.0, 0.0
+
+    def add(self, frame) -> None:
+        if frame.index > self.last:
+            self.last = frame.index
+            self.render_s += frame.render_s
+            self.predict_s += frame.predict_s

@@ -1,0 +1,56 @@
+"""Geometry of the place step, as pure functions: SP points in the robot's base frame,
+how far the base may drive ahead on the map, and where the grasp centre must go."""
+
+import numpy as np
+
+from sp_drake.perception.grid import GridSpec
+from sp_drake.perception.sp_system import SPFrame
+from sp_drake.sim.ground_truth import backproject
+
+
+def base_from_world(points_W: np.ndarray, base_pose) -> np.ndarray:
+    """World points (N, 3) in the frame of a base at (x, y, theta) on the floor."""
+    x, y, theta = base_pose
+    c, s = np.cos(theta), np.sin(theta)
+    d = np.asarray(points_W, dtype=np.float64) - [x, y, 0.0]
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], axis=1)
+
+
+def world_from_base(points_B: np.ndarray, base_pose) -> np.ndarray:
+    x, y, theta = base_pose
+    c, s = np.cos(theta), np.sin(theta)
+    p = np.atleast_2d(np.asarray(points_B, dtype=np.float64))
+    return np.stack([x + c * p[:, 0] - s * p[:, 1], y + s * p[:, 0] + c * p[:, 1], p[:, 2]],
+                    axis=1)
+
+
+def sp_points_world(frame: SPFrame, *, threshold: float = 0.5, stride: int = 2) -> np.ndarray:
+    """World points (N, 3) of the frame's SP pixels that have a depth return."""
+    if not frame.ready or frame.prob is None:
+        return np.zeros((0, 3))
+    points = backproject(frame.depth, frame.intrinsics, frame.X_WC)[::stride, ::stride]
+    keep = (frame.prob[::stride, ::stride] > threshold) & np.isfinite(points[..., 2])
+    return points[keep]
+
+
+def free_run(occupied_inflated: np.ndarray, grid: GridSpec, pose, distance: float,
+             step: float = 0.025) -> float:
+    """How far (<= distance) the base can drive straight ahead before its centre enters an
+    inflated obstacle cell."""
+    x, y, theta = pose
+    travelled = 0.0
+    while travelled + step <= distance:
+        probe = (x + np.cos(theta) * (travelled + step), y + np.sin(theta) * (travelled + step))
+        cell = grid.cells(probe)
+        if not grid.inside(cell) or occupied_inflated[cell[0], cell[1]]:
+            break
+        travelled += step
+    return travelled
+
+
+def grasp_target(point_B: np.ndarray, hang: float, *, release_clearance: float,
+                 object_clearance: float) -> np.ndarray:
+    """The grasp centre's goal above `point_B`: at least `release_clearance` above it, and
+    high enough that the hanging object's bottom clears it by `object_clearance`."""
+    lift = max(release_clearance, hang + object_clearance)
+    return np.asarray(point_B, dtype=np.float64) + [0.0, 0.0, lift]

@@ -1,0 +1,102 @@
+"""The tables of an eSP run: success per method and per category, the failure-mode
+breakdown (as the paper reports it: a share of the failed episodes), and time per episode.
+Read from the per-episode JSON files, so a partial or resumed run summarises what it has.
+"""
+
+import json
+import statistics
+from collections import Counter, defaultdict
+from pathlib import Path
+
+from sp_drake.esp.judge import FAILURE_MODES
+from sp_drake.files import atomic_write_text
+
+SUMMARY_JSON = "summary.json"
+SUMMARY_MD = "summary.md"
+
+
+def load_records(out) -> list[dict]:
+    records = []
+    for path in sorted(Path(out).glob("episodes/*/*.json")):
+        try:
+            records.append(json.loads(path.read_text()))
+        except (OSError, ValueError):
+            continue  # a file being written by a running batch
+    return records
+
+
+def _median(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return round(statistics.median(values), 3) if values else None
+
+
+def summarize(records: list[dict]) -> dict:
+    by_method = defaultdict(list)
+    for r in records:
+        by_method[r["method"]].append(r)
+    methods = {}
+    for method, rs in sorted(by_method.items()):
+        failures = Counter(r["failure"] for r in rs if not r["success"])
+        categories = defaultdict(list)
+        for r in rs:
+            categories[r["category"]].append(r["success"])
+        modes = list(FAILURE_MODES) + sorted(set(failures) - set(FAILURE_MODES))
+        n_failed = sum(failures.values())
+        methods[method] = {
+            "episodes": len(rs),
+            "scenes": len({r["scene_id"] for r in rs}),
+            "success_rate": sum(r["success"] for r in rs) / len(rs),
+            "per_category": {c: {"episodes": len(v), "success_rate": sum(v) / len(v)}
+                             for c, v in sorted(categories.items())},
+            "failures": {m: {"episodes": failures.get(m, 0),
+                             "share_of_failures": failures.get(m, 0) / n_failed if n_failed else 0.0}
+                         for m in modes},
+            "median_wall_s": _median(r["wall_time"] for r in rs),
+            "median_sim_s": _median(r["sim_time"] for r in rs),
+            "median_steps": _median(r["steps"] for r in rs),
+            "median_path_m": _median(r["path_length"] for r in rs),
+            "median_coverage": _median(r["coverage_m2"] / r["room_area_m2"] for r in rs
+                                       if r.get("room_area_m2")),
+            "wall_s_per_component": {k: _median(r["timings"].get(k) for r in rs)
+                                     for k in ("render", "sp", "mapping", "planning",
+                                               "control", "total")},
+        }
+    return {"methods": methods}
+
+
+def markdown(summary: dict) -> str:
+    methods = summary["methods"]
+    lines = ["| method | episodes | scenes | success | median wall s / episode | median sim s | "
+             "median steps | median coverage |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    for name, m in methods.items():
+        coverage = f"{100 * m['median_coverage']:.0f}%" if m["median_coverage"] else "-"
+        lines.append(f"| {name} | {m['episodes']} | {m['scenes']} | {100 * m['success_rate']:.1f}% "
+                     f"| {m['median_wall_s']} | {m['median_sim_s']} | {m['median_steps']} "
+                     f"| {coverage} |")
+    modes = sorted({mode for m in methods.values() for mode in m["failures"]},
+                   key=lambda x: (x not in FAILURE_MODES, FAILURE_MODES.index(x)
+                                  if x in FAILURE_MODES else 0, x))
+    lines += ["", "Failure modes (episodes; share of the failed episodes):", "",
+              "| method | " + " | ".join(modes) + " |", "|---|" + "---:|" * len(modes)]
+    for name, m in methods.items():
+        cells = [f"{m['failures'].get(k, {}).get('episodes', 0)} "
+                 f"({100 * m['failures'].get(k, {}).get('share_of_failures', 0):.0f}%)"
+                 for k in modes]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    categories = sorted({c for m in methods.values() for c in m["per_category"]})
+    lines += ["", "Success per category:", "", "| method | " + " | ".join(categories) + " |",
+              "|---|" + "---:|" * len(categories)]
+    for name, m in methods.items():
+        cells = [(f"{100 * m['per_category'][c]['success_rate']:.0f}% "
+                  f"({m['per_category'][c]['episodes']})") if c in m["per_category"] else "-"
+                 for c in categories]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_summary(out) -> tuple[dict, str]:
+    summary = summarize(load_records(out))
+    text = markdown(summary)
+    atomic_write_text(Path(out) / SUMMARY_JSON, json.dumps(summary, indent=1))
+    atomic_write_text(Path(out) / SUMMARY_MD, text)
+    return summary, text
