@@ -39,9 +39,11 @@ class PlaceConfig:
     approach_distance: float = 0.385  # drive forward while farther than this
     release_clearance: float = 0.15  # grasp centre above the point (at least)
     object_clearance: float = 0.04  # the object's bottom above the point (at least)
+    reach_lift: float = 0.08  # m higher while reaching out, lowered at the end
     turn_step_deg: float = 30.0
     max_turns: int = 12
-    joint_tolerance: float = 0.02
+    joint_tolerance: float = 0.02  # m or rad, lift, arm and wrist yaw at a waypoint
+    pitch_tolerance: float = 0.15  # rad, wrist pitch at a waypoint
     waypoint_timeout: float = 8.0  # s per arm waypoint
     settle_time: float = 2.0  # s after release before judging
 

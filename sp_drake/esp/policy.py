@@ -25,9 +25,9 @@ from sp_drake.esp.place_geometry import (base_from_world, free_run, grasp_target
 from sp_drake.perception.grid import GridSpec
 from sp_drake.perception.semantic_map import SemanticMap
 from sp_drake.perception.sp_system import SPFrame
-from sp_drake.planning.arm_ik import GRIPPER_DOWN, ArmIK
+from sp_drake.planning.arm_ik import GRIPPER_LEVEL, ArmIK
 from sp_drake.planning.arm_mpc import ArmMPC
-from sp_drake.planning.base_controller import DiffDriveFollower
+from sp_drake.planning.base_controller import DiffDriveFollower, wrap
 from sp_drake.planning.base_planner import goal_poses, inflate, plan_path
 from sp_drake.planning.frontiers import choose_frontier, frontier_clusters, frontier_mask, goal_near_frontier
 from sp_drake.planning.placement_point import height_filter, largest_slab_point
@@ -37,8 +37,13 @@ from sp_drake.vocabulary import FLOOR_OBJECTS
 logger = logging.getLogger(__name__)
 
 ARM_JOINTS = ("joint_lift", "arm", "joint_wrist_yaw", "joint_wrist_pitch")
-CARRY_POSE = {"joint_lift": 0.9, "arm": 0.0, **GRIPPER_DOWN}
+# Carrying: arm in, gripper level and folded over the base (yaw pi), so the object rides
+# inside the robot's footprint.
+CARRY_POSE = {"joint_lift": 0.85, "arm": 0.0, **GRIPPER_LEVEL, "joint_wrist_yaw": math.pi}
 GRIPPER_CLOSED, GRIPPER_OPEN = 0.0, 0.5
+# Folded over the base (wrist yaw beyond ~2 rad), the gripper hits the head above this lift
+# (measured with the plant's collision geometry); pointing ahead or out it clears at 1.1 m.
+FOLDED_LIFT_MAX = 1.0
 
 
 @dataclass
@@ -59,6 +64,7 @@ class PolicyMemory:
     arm_plan: list = field(default_factory=list)  # remaining arm waypoints
     arm_waypoint_start: float = 0.0
     sweep: list = field(default_factory=list)  # remaining head pans of a sweep
+    headings: list = field(default_factory=list)  # remaining base headings of a panorama
     frame_mark: int = -1  # frame index a phase waits past
     frames_seen: int = 0
     frontier_fails: int = 0
@@ -124,7 +130,9 @@ class EspPolicy(LeafSystem):
         memory = state.get_mutable_abstract_state(int(self._memory)).get_value()
         x = self._state_in.Eval(context)
         scale = np.array([1.0, len(ARM_SEGMENTS), 1.0, 1.0])  # one segment -> the extension
-        obs = _Observation(t=context.get_time(), base=x[self._index["base"]],
+        base = x[self._index["base"]]
+        obs = _Observation(t=context.get_time(), heading=float(base[2]),
+                           base=np.array([base[0], base[1], wrap(base[2])]),
                            arm=x[self._index["arm_q"]] * scale,
                            arm_v=x[self._index["arm_v"]] * scale,
                            frame=self._frame_in.Eval(context), map=self._map_in.Eval(context))
@@ -155,12 +163,19 @@ class EspPolicy(LeafSystem):
 
     def _phase_start(self, m, obs) -> None:
         m.head = (0.0, self.config.explore.head_tilt)
-        _start(m, _spin(obs.base, self.config))
+        theta = float(obs.base[2])
+        m.headings = [theta + k * 2 * math.pi / 3 for k in (1, 2, 3)]
         self._enter(m, obs, "panorama")
 
     def _phase_panorama(self, m, obs) -> None:
-        if self._follow(m, obs) and not m.follower:
-            self._enter(m, obs, "explore")
+        """A full turn in place, a third at a time (a turn takes the short way)."""
+        if not self._follow(m, obs) or m.follower is not None:
+            return
+        if m.headings:
+            _start(m, DiffDriveFollower.turn_to(obs.base, m.headings.pop(0),
+                                                self.config.follower))
+            return
+        self._enter(m, obs, "explore")
 
     def _phase_explore(self, m, obs) -> None:
         budget = self.config.explore
@@ -256,7 +271,7 @@ class EspPolicy(LeafSystem):
         point = self._placement_point(obs)
         if point is not None:
             m.place_point = point
-            return self._enter(m, obs, "place_approach" if not m.approached else "place_turn")
+            return self._enter(m, obs, "place_approach" if not m.approached else "place_plan")
         m.turns += 1
         if m.turns > self.config.place.max_turns:
             return self._fail(m, obs, "place", "no_placement_point: no valid SP in a full turn")
@@ -286,48 +301,71 @@ class EspPolicy(LeafSystem):
         m.approached = True
         self._enter(m, obs, "place_find", "re-estimate after closing in")
 
-    def _phase_place_turn(self, m, obs) -> None:
-        if m.follower is None:
-            dx, dy = m.place_point[:2] - obs.base[:2]
-            # The arm extends along the base's -y: turn a quarter beyond facing the point.
-            _start(m, DiffDriveFollower.turn_to(obs.base, math.atan2(dy, dx) + math.pi / 2,
-                                                   self.config.follower))
-            return
-        if self._follow(m, obs) and m.follower is None:
-            self._enter(m, obs, "place_ik")
+    def _phase_place_plan(self, m, obs) -> None:
+        """Check the IK for the pose the base will turn to (the arm, along the base's -y,
+        facing the point), then turn with the gripper still folded over the base."""
+        dx, dy = m.place_point[:2] - obs.base[:2]
+        m.goal_pose = np.array([obs.base[0], obs.base[1], wrap(math.atan2(dy, dx) + math.pi / 2)])
+        result = self._solve_ik(m, obs, m.goal_pose)
+        if not result.success:
+            return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
+        _start(m, DiffDriveFollower.turn_to(obs.base, m.goal_pose[2], self.config.follower))
+        self._enter(m, obs, "place_turn")
 
-    def _phase_place_ik(self, m, obs) -> None:
-        place = self.config.place
-        point_B = base_from_world(m.place_point[None], obs.base)[0]
-        target = grasp_target(point_B, self.hang, release_clearance=place.release_clearance,
-                              object_clearance=place.object_clearance)
-        result = self.ik.solve(target, wrist_down=True)
+    def _phase_place_turn(self, m, obs) -> None:
+        """Once turned, re-solve from where the base really is, and plan the arm: lift above
+        the surface, swing the wrist out (through pointing ahead, along the receptacle's
+        edge, not into it), reach out high, lower."""
+        if not self._follow(m, obs) or m.follower is not None:
+            return
+        result = self._solve_ik(m, obs, obs.base)
         if not result.success:
             return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
         goal = {n: result.joints[n] for n in ARM_JOINTS}
-        high = max(goal["joint_lift"], float(obs.arm[0]))
-        # Raise first (clear the receptacle's edge), then reach out, then lower onto it.
-        m.arm_plan = [
-            {**m.arm_goal, "joint_lift": high, "joint_wrist_yaw": goal["joint_wrist_yaw"]},
-            {**goal, "joint_lift": high},
-            goal,
-        ]
-        m.arm_goal = m.arm_plan.pop(0)
-        m.arm_waypoint_start = obs.t
-        m.events.append((round(obs.t, 2), "ik", f"error {result.error:.4f} m"))
+        lift_max = self.ik.limits()["joint_lift"][1] - 1e-3
+        high = max(min(goal["joint_lift"] + self.config.place.reach_lift, lift_max),
+                   goal["joint_lift"])
+        folded = {**m.arm_goal, "joint_lift": min(high, FOLDED_LIFT_MAX)}
+        ahead = {**folded, "joint_wrist_yaw": math.pi / 2}
+        out = {**ahead, "joint_lift": high, "joint_wrist_yaw": goal["joint_wrist_yaw"],
+               "joint_wrist_pitch": goal["joint_wrist_pitch"]}
+        m.arm_plan = [ahead, {**ahead, "joint_lift": high}, out, {**goal, "joint_lift": high},
+                      goal]
+        m.arm_goal, m.arm_waypoint_start = folded, obs.t
         self._enter(m, obs, "place_arm")
 
-    def _phase_place_arm(self, m, obs) -> None:
+    def _solve_ik(self, m, obs, base_pose):
+        place = self.config.place
+        point_B = base_from_world(m.place_point[None], base_pose)[0]
+        target = grasp_target(point_B, self.hang, release_clearance=place.release_clearance,
+                              object_clearance=place.object_clearance)
+        result = self.ik.solve(target, wrist="level")
+        m.events.append((round(obs.t, 2), "ik", f"target {np.round(target, 3).tolist()}, "
+                                     f"error {result.error:.4f} m"))
+        return result
+
+    def _arm_at_goal(self, m, obs) -> bool:
+        """Lift, extension and yaw within tolerance and still; the wrist pitch only roughly
+        (it sags under a heavy object, which does not matter for letting go)."""
+        place = self.config.place
         error = np.abs(obs.arm - [m.arm_goal[n] for n in ARM_JOINTS])
-        if np.all(error < self.config.place.joint_tolerance) and np.all(np.abs(obs.arm_v) < 0.05):
+        tolerance = [place.joint_tolerance] * 3 + [place.pitch_tolerance]
+        return bool(np.all(error < tolerance) and np.all(np.abs(obs.arm_v) < 0.05))
+
+    def _check_arm_time(self, m, obs) -> None:
+        if obs.t - m.arm_waypoint_start > self.config.place.waypoint_timeout:
+            error = np.abs(obs.arm - [m.arm_goal[n] for n in ARM_JOINTS])
+            self._fail(m, obs, "place", f"arm_blocked: joint errors {np.round(error, 3).tolist()}")
+
+    def _phase_place_arm(self, m, obs) -> None:
+        if self._arm_at_goal(m, obs):
             if m.arm_plan:
                 m.arm_goal = m.arm_plan.pop(0)
                 m.arm_waypoint_start = obs.t
                 return
             m.release = True
             return self._enter(m, obs, "release")
-        if obs.t - m.arm_waypoint_start > self.config.place.waypoint_timeout:
-            self._fail(m, obs, "place", f"arm_blocked: joint errors {np.round(error, 3).tolist()}")
+        self._check_arm_time(m, obs)
 
     def _phase_release(self, m, obs) -> None:
         if obs.t - m.phase_start >= self.config.place.settle_time:
@@ -416,17 +454,18 @@ class EspPolicy(LeafSystem):
         if m.follower is not None and m.base_command is not None and not m.done:
             command = m.base_command
             targets.update(joint_base_x=command.q[0], joint_base_y=command.q[1],
-                           joint_base_theta=command.q[2])
+                           joint_base_theta=_unwrapped(command.q[2], obs.heading))
             rates.update(joint_base_x=command.v[0], joint_base_y=command.v[1],
                          joint_base_theta=command.v[2])
         else:
             hold = m.base_hold if m.base_hold is not None else obs.base
-            targets.update(joint_base_x=hold[0], joint_base_y=hold[1], joint_base_theta=hold[2])
+            targets.update(joint_base_x=hold[0], joint_base_y=hold[1],
+                           joint_base_theta=_unwrapped(hold[2], obs.heading))
         goal = np.array([m.arm_goal[n] for n in ARM_JOINTS])
         step = self.mpc.step(obs.arm, obs.arm_v, goal)
         for name, q, v in zip(ARM_JOINTS, step.q_next, step.v_next):
             targets[name], rates[name] = q, v
-        targets["joint_wrist_roll"] = GRIPPER_DOWN["joint_wrist_roll"]
+        targets["joint_wrist_roll"] = GRIPPER_LEVEL["joint_wrist_roll"]
         targets["joint_head_pan"], targets["joint_head_tilt"] = m.head
         targets["joint_gripper_finger_left"] = GRIPPER_OPEN if m.release else GRIPPER_CLOSED
         return _desired(self.stretch, targets, rates)
@@ -435,11 +474,18 @@ class EspPolicy(LeafSystem):
 @dataclass
 class _Observation:
     t: float
-    base: np.ndarray  # (x, y, theta)
+    heading: float  # the base joint's angle as measured (unbounded)
+    base: np.ndarray  # (x, y, theta), theta wrapped to (-pi, pi]
     arm: np.ndarray  # ARM_JOINTS positions
     arm_v: np.ndarray
     frame: SPFrame
     map: SemanticMap
+
+
+def _unwrapped(theta: float, measured: float) -> float:
+    """`theta` moved by whole turns to within half a turn of the measured heading: the base's
+    revolute joint is unbounded, and a target a turn away would spin it the long way."""
+    return float(measured + wrap(theta - measured))
 
 
 def _start(m: PolicyMemory, follower: DiffDriveFollower) -> None:
@@ -453,13 +499,6 @@ def _desired(stretch: Stretch, targets: dict, rates: dict) -> np.ndarray:
     arm_rate = rates.get("arm", 0.0) / len(ARM_SEGMENTS)
     v = np.array([arm_rate if n == "joint_arm_l0" else rates.get(n, 0.0) for n in names])
     return np.concatenate([q, v])
-
-
-def _spin(base, config: EspConfig) -> DiffDriveFollower:
-    """A full turn in place, in three thirds (a turn command takes the short way)."""
-    x, y, theta = base
-    waypoints = np.array([[x, y, theta + k * 2 * math.pi / 3] for k in (1, 2, 3)])
-    return DiffDriveFollower(base, waypoints, config.follower)
 
 
 def _state_indices(plant, stretch: Stretch) -> dict[str, np.ndarray]:

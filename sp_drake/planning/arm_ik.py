@@ -31,8 +31,14 @@ GRIPPER_DOWN = {"joint_wrist_yaw": 0.0, "joint_wrist_pitch": -1.57, "joint_wrist
 APPROACH_AXIS = np.array([1.0, 0.0, 0.0])
 # The first start of a free-wrist solve: gripper level and in line with the arm.
 _WRIST_OUT = {"joint_wrist_yaw": 0.0, "joint_wrist_pitch": 0.0, "joint_wrist_roll": 0.0}
+# Gripper level (approach axis horizontal): how an object is held by its side, upright, with
+# the most height to spare (the grasp centre sits ~0.11 m above the lift, ~0.25 m higher than
+# pointing down).
+GRIPPER_LEVEL = {"joint_wrist_yaw": 0.0, "joint_wrist_pitch": 0.0, "joint_wrist_roll": 0.0}
+# Wrist modes of `ArmIK.solve`: the pitch and roll each holds (yaw is always solved).
+WRIST_MODES = {"down": GRIPPER_DOWN, "level": GRIPPER_LEVEL, "free": None}
 _PROGRESS = 1e-6  # m; a start that improves less than this an iteration has stalled
-_FREE = {True: (0, 1, 2), False: (0, 1, 2, 3, 4)}  # solved variables, by wrist_down
+_FREE = {True: (0, 1, 2), False: (0, 1, 2, 3, 4)}  # solved variables, by wrist held
 
 
 @dataclass
@@ -111,13 +117,14 @@ class ArmIK:
         self,
         target_in_base,
         *,
-        wrist_down: bool = True,
+        wrist: str = "down",
         initial: dict[str, float] | None = None,
     ) -> IKResult:
         """Joints that put the grasp centre at `target_in_base` (3,), m, in the base frame.
 
-        With `wrist_down`, pitch and roll stay at GRIPPER_DOWN and lift, extension and yaw
-        are solved; otherwise all five are free and only the position counts. `initial`
+        With `wrist` "down" or "level", pitch and roll stay at GRIPPER_DOWN or GRIPPER_LEVEL
+        and lift, extension and yaw are solved; with "free" all five are free and only the
+        position counts. `initial`
         (keyed by JOINTS, missing ones from GRIPPER_DOWN and mid-range) seeds the first
         start. Never raises for an unreachable target: it reports success False."""
         target = np.asarray(target_in_base, dtype=float)
@@ -126,9 +133,12 @@ class ArmIK:
                 "IK target must be a finite (3,) position in the base frame;"
                 f" got {target_in_base!r}"
             )
-        free = np.array(_FREE[bool(wrist_down)])
+        if wrist not in WRIST_MODES:
+            raise ConfigError(f"IK wrist mode {wrist!r}; expected one of {sorted(WRIST_MODES)}")
+        held = WRIST_MODES[wrist]
+        free = np.array(_FREE[held is not None])
         low, high = self.lower + self.config.joint_margin, self.upper - self.config.joint_margin
-        start = self._start(initial, wrist_down)
+        start = self._start(initial, held)
         rng = np.random.default_rng(self.config.seed)
         best: _Attempt | None = None
         iterations = 0
@@ -212,13 +222,12 @@ class ArmIK:
             raise ConfigError(f"unknown arm joints {sorted(unknown)}; expected some of {JOINTS}")
         return np.array([float(joints.get(name, 0.0)) for name in JOINTS])
 
-    def _start(self, initial: dict[str, float] | None, wrist_down: bool) -> np.ndarray:
+    def _start(self, initial: dict[str, float] | None, held: dict | None) -> np.ndarray:
         middle = (self.lower + self.upper) / 2
-        wrist = GRIPPER_DOWN if wrist_down else _WRIST_OUT
-        start = {**dict(zip(JOINTS, middle)), **wrist, **(initial or {})}
+        start = {**dict(zip(JOINTS, middle)), **(held or _WRIST_OUT), **(initial or {})}
         x = self._vector(start)
-        if wrist_down:
-            for name, value in GRIPPER_DOWN.items():
+        for name, value in (held or {}).items():
+            if name != "joint_wrist_yaw":
                 x[JOINTS.index(name)] = value
         return x
 

@@ -8,9 +8,8 @@ object never collides with the robot (it sits in the hand and, once dropped, fal
 
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 
 from sp_drake.sim.labels import encode_label
@@ -21,21 +20,19 @@ from sp_drake.sim.stretch import Stretch
 from sp_drake.vocabulary import check_object_category
 
 CARRIED_NAME = "carried_object"
-# With the gripper pointing down, the grasp frame's x axis (its approach axis) points at the
-# floor: the object's z axis (up) is then the grasp frame's -x.
-_R_GO = RotationMatrix.MakeYRotation(-np.pi / 2)
 
 
 @dataclass
 class CarriedObjectSpec:
-    """What the robot holds; `grip_depth` is how far below the object's top the grasp
-    centre holds it, as a fraction of its height."""
+    """What the robot holds. The gripper holds it level (approach axis horizontal, so the
+    grasp frame's z axis is up and the object stands upright in it) by its side, with the
+    grasp centre `grip_height` of the way up from its bottom."""
 
     category: str = "vase"
     size: list[float] = field(default_factory=lambda: [0.12, 0.12, 0.25])
     color: list[float] = field(default_factory=lambda: [0.2, 0.4, 0.7])
     accent: list[float] = field(default_factory=lambda: [0.9, 0.9, 0.9])
-    grip_depth: float = 0.15
+    grip_height: float = 0.5
 
     @staticmethod
     def like(obj: ObjectSpec) -> "CarriedObjectSpec":
@@ -56,7 +53,7 @@ class CarriedObject:
     @property
     def hang(self) -> float:
         """How far the object's bottom hangs below the grasp centre, metres."""
-        return float(self.X_GO.translation()[0])
+        return float(-self.X_GO.translation()[2])
 
     def put_in_hand(self, plant, plant_context) -> None:
         """Place the object where the grasp holds it and make the grasp active."""
@@ -83,8 +80,7 @@ def add_carried_object(plant, scene_graph, stretch: Stretch,
     instance = plant.AddModelInstance(CARRIED_NAME)
     body = plant.AddRigidBody(CARRIED_NAME, instance, spatial_inertia(model))
     add_parts(plant, body, model.parts, label=encode_label(category, 1), name=CARRIED_NAME)
-    height = float(spec.size[2])
-    X_GO = RigidTransform(_R_GO, [height * (1.0 - spec.grip_depth), 0.0, 0.0])
+    X_GO = RigidTransform([0.0, 0.0, -spec.grip_height * float(spec.size[2])])
     frame = stretch.grasp_frame
     constraint_id = plant.AddWeldConstraint(
         body_A=frame.body(), X_AP=frame.GetFixedPoseInBodyFrame() @ X_GO,

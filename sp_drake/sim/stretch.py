@@ -103,7 +103,7 @@ def _default_gains() -> dict[str, ActuatorConfig]:
         "joint_lift": ActuatorConfig(kp=1e5, kd=4e3, effort_limit=200.0),
         "joint_arm_l0": ActuatorConfig(kp=2e4, kd=1e3, effort_limit=200.0),
         "joint_wrist_yaw": ActuatorConfig(kp=100.0, kd=4.0, effort_limit=20.0),
-        "joint_wrist_pitch": ActuatorConfig(kp=100.0, kd=4.0, effort_limit=20.0),
+        "joint_wrist_pitch": ActuatorConfig(kp=400.0, kd=16.0, effort_limit=40.0),
         "joint_wrist_roll": ActuatorConfig(kp=50.0, kd=2.0, effort_limit=20.0),
         "joint_head_pan": ActuatorConfig(kp=50.0, kd=2.0, effort_limit=20.0),
         "joint_head_tilt": ActuatorConfig(kp=50.0, kd=2.0, effort_limit=20.0),

@@ -85,7 +85,7 @@ def test_free_wrist_reaches_targets_of_any_wrist_pose(ik):
     rng = np.random.default_rng(5)
     for _ in range(10):
         target = ik.forward(random_joints(ik, rng, wrist_down=False))
-        result = ik.solve(target, wrist_down=False)
+        result = ik.solve(target, wrist="free")
         assert result.success, result.reason
         np.testing.assert_allclose(ik.forward(result.joints), target, atol=ik.config.tolerance)
 
