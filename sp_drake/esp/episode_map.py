@@ -58,7 +58,8 @@ def episode_figure(run) -> bytes:
     ax.set_title(f"{result.episode_id} | {result.category} | {result.method}\n{outcome}",
                  fontsize=8)
     ax.set_aspect("equal")
-    ax.legend(fontsize=6, loc="upper right")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=6, loc="upper right")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     buffer = io.BytesIO()

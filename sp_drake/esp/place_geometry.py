@@ -33,6 +33,28 @@ def sp_points_world(frame: SPFrame, *, threshold: float = 0.5, stride: int = 2) 
     return points[keep]
 
 
+def scene_points_world(frame: SPFrame, *, stride: int = 4) -> np.ndarray:
+    """World points (N, 3) of every pixel of the frame with a depth return."""
+    if not frame.ready:
+        return np.zeros((0, 3))
+    points = backproject(frame.depth, frame.intrinsics, frame.X_WC)[::stride, ::stride]
+    return points[np.isfinite(points[..., 2])]
+
+
+def obstacle_top(points_W: np.ndarray, start_xy, end_xy, *, radius: float,
+                 max_height: float = 1.4) -> float:
+    """The highest point (below `max_height`) within `radius` of the segment from
+    `start_xy` to `end_xy`: what the carried object must clear on its way out."""
+    if not len(points_W):
+        return 0.0
+    a, b = np.asarray(start_xy, float), np.asarray(end_xy, float)
+    ab = b - a
+    t = np.clip(((points_W[:, :2] - a) @ ab) / max(float(ab @ ab), 1e-9), 0.0, 1.0)
+    distance = np.linalg.norm(points_W[:, :2] - (a + t[:, None] * ab), axis=1)
+    z = points_W[(distance <= radius) & (points_W[:, 2] <= max_height), 2]
+    return float(z.max()) if len(z) else 0.0
+
+
 def free_run(occupied_inflated: np.ndarray, grid: GridSpec, pose, distance: float,
              step: float = 0.025) -> float:
     """How far (<= distance) the base can drive straight ahead before its centre enters an

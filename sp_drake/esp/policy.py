@@ -20,8 +20,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from sp_drake.esp.config import EspConfig
-from sp_drake.esp.place_geometry import (base_from_world, free_run, grasp_target,
-                                         sp_points_world, world_from_base)
+from sp_drake.esp.place_geometry import (base_from_world, free_run, grasp_target, obstacle_top,
+                                         scene_points_world, sp_points_world, world_from_base)
 from sp_drake.perception.grid import GridSpec
 from sp_drake.perception.semantic_map import SemanticMap
 from sp_drake.perception.sp_system import SPFrame
@@ -74,6 +74,8 @@ class PolicyMemory:
     goal_pose: np.ndarray | None = None
     candidates: list = field(default_factory=list)  # other SP instances, largest first
     place_point: np.ndarray | None = None  # world (3,)
+    sweep_top: float = 0.0  # m, tallest point seen between the robot and the place point
+    arm_still_since: float = 0.0
     approached: bool = False
     trace: list = field(default_factory=list)  # (t, x, y, theta)
     plans: list = field(default_factory=list)  # every planned path (N, 3)
@@ -271,6 +273,8 @@ class EspPolicy(LeafSystem):
         point = self._placement_point(obs)
         if point is not None:
             m.place_point = point
+            m.sweep_top = obstacle_top(scene_points_world(obs.frame), obs.base[:2], point[:2],
+                                       radius=self.config.place.sweep_radius)
             return self._enter(m, obs, "place_approach" if not m.approached else "place_plan")
         m.turns += 1
         if m.turns > self.config.place.max_turns:
@@ -322,9 +326,7 @@ class EspPolicy(LeafSystem):
         if not result.success:
             return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
         goal = {n: result.joints[n] for n in ARM_JOINTS}
-        lift_max = self.ik.limits()["joint_lift"][1] - 1e-3
-        high = max(min(goal["joint_lift"] + self.config.place.reach_lift, lift_max),
-                   goal["joint_lift"])
+        high = self._reach_lift(m, goal["joint_lift"], result.target)
         folded = {**m.arm_goal, "joint_lift": min(high, FOLDED_LIFT_MAX)}
         ahead = {**folded, "joint_wrist_yaw": math.pi / 2}
         out = {**ahead, "joint_lift": high, "joint_wrist_yaw": goal["joint_wrist_yaw"],
@@ -334,6 +336,15 @@ class EspPolicy(LeafSystem):
         m.arm_goal, m.arm_waypoint_start = folded, obs.t
         self._enter(m, obs, "place_arm")
 
+    def _reach_lift(self, m, goal_lift: float, target_B) -> float:
+        """The lift to reach out at: `reach_lift` above the goal, and high enough that the
+        object's bottom clears the tallest thing seen between the robot and the point."""
+        place = self.config.place
+        bottom = float(target_B[2]) - self.hang
+        needed = max(place.reach_lift, m.sweep_top + place.object_clearance - bottom)
+        lift_max = self.ik.limits()["joint_lift"][1] - 1e-3
+        return max(min(goal_lift + needed, lift_max), goal_lift)
+
     def _solve_ik(self, m, obs, base_pose):
         place = self.config.place
         point_B = base_from_world(m.place_point[None], base_pose)[0]
@@ -342,7 +353,7 @@ class EspPolicy(LeafSystem):
         result = self.ik.solve(target, wrist="level")
         m.events.append((round(obs.t, 2), "ik", f"target {np.round(target, 3).tolist()}, "
                                      f"error {result.error:.4f} m"))
-        return result
+        return _Solved(result.success, result.joints, result.reason, target)
 
     def _arm_at_goal(self, m, obs) -> bool:
         """Lift, extension and yaw within tolerance and still; the wrist pitch only roughly
@@ -352,13 +363,24 @@ class EspPolicy(LeafSystem):
         tolerance = [place.joint_tolerance] * 3 + [place.pitch_tolerance]
         return bool(np.all(error < tolerance) and np.all(np.abs(obs.arm_v) < 0.05))
 
+    def _arm_stalled(self, m, obs) -> bool:
+        """Still for a second and more than half a second into the waypoint."""
+        moving = np.abs(obs.arm_v).max() > 0.01
+        if moving or obs.t - m.arm_waypoint_start < 0.5:
+            m.arm_still_since = obs.t
+        return obs.t - m.arm_still_since >= 1.0
+
     def _check_arm_time(self, m, obs) -> None:
         if obs.t - m.arm_waypoint_start > self.config.place.waypoint_timeout:
             error = np.abs(obs.arm - [m.arm_goal[n] for n in ARM_JOINTS])
-            self._fail(m, obs, "place", f"arm_blocked: joint errors {np.round(error, 3).tolist()}")
+            waypoint = len(m.arm_plan)
+            self._fail(m, obs, "place", f"arm_blocked: {waypoint} waypoints before the goal, "
+                                        f"joint errors {np.round(error, 3).tolist()}")
 
     def _phase_place_arm(self, m, obs) -> None:
-        if self._arm_at_goal(m, obs):
+        lowering = not m.arm_plan
+        # Lowering onto the surface may end in contact before the goal: that is placing.
+        if self._arm_at_goal(m, obs) or (lowering and self._arm_stalled(m, obs)):
             if m.arm_plan:
                 m.arm_goal = m.arm_plan.pop(0)
                 m.arm_waypoint_start = obs.t
@@ -469,6 +491,14 @@ class EspPolicy(LeafSystem):
         targets["joint_head_pan"], targets["joint_head_tilt"] = m.head
         targets["joint_gripper_finger_left"] = GRIPPER_OPEN if m.release else GRIPPER_CLOSED
         return _desired(self.stretch, targets, rates)
+
+
+@dataclass
+class _Solved:
+    success: bool
+    joints: dict
+    reason: str
+    target: np.ndarray  # the grasp-centre target in the base frame
 
 
 @dataclass
