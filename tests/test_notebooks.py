@@ -12,9 +12,9 @@ NOTEBOOKS = Path(__file__).resolve().parents[1] / "notebooks"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["semantic_placement.ipynb"])
+@pytest.mark.parametrize("name", ["semantic_placement.ipynb", "esp_episode.ipynb"])
 def test_notebook_executes(name, tmp_path):
-    if not SemanticPlacer.has_default():
+    if name == "semantic_placement.ipynb" and not SemanticPlacer.has_default():
         pytest.skip("the notebook uses the shipped model, which is not in models/sp_default")
     nb = nbformat.read(NOTEBOOKS / name, as_version=4)
     NotebookClient(nb, timeout=600, kernel_name="python3",
