@@ -44,6 +44,9 @@ GRIPPER_CLOSED, GRIPPER_OPEN = 0.0, 0.5
 # Folded over the base (wrist yaw beyond ~2 rad), the gripper hits the head above this lift
 # (measured with the plant's collision geometry); pointing ahead or out it clears at 1.1 m.
 FOLDED_LIFT_MAX = 1.0
+# Placing, the gripper points out from the arm (yaw near 0), never back over the base.
+PLACE_YAW_RANGE = (-1.2, 1.2)
+PLACE_START = {"joint_wrist_yaw": 0.0}
 
 
 @dataclass
@@ -59,6 +62,7 @@ class PolicyMemory:
     follower: DiffDriveFollower | None = None
     base_command: object = None  # the follower's last BaseCommand
     base_hold: tuple | None = None  # where the base is held while no follower runs
+    follow_deadline: float = 0.0  # sim time by which the current follower must be done
     head: tuple[float, float] = (0.0, -0.55)
     arm_goal: dict = field(default_factory=lambda: dict(CARRY_POSE))
     arm_plan: list = field(default_factory=list)  # remaining arm waypoints
@@ -350,17 +354,18 @@ class EspPolicy(LeafSystem):
         point_B = base_from_world(m.place_point[None], base_pose)[0]
         target = grasp_target(point_B, self.hang, release_clearance=place.release_clearance,
                               object_clearance=place.object_clearance)
-        result = self.ik.solve(target, wrist="level")
+        result = self.ik.solve(target, wrist="level", initial=PLACE_START,
+                               limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
         m.events.append((round(obs.t, 2), "ik", f"target {np.round(target, 3).tolist()}, "
                                      f"error {result.error:.4f} m"))
         return _Solved(result.success, result.joints, result.reason, target)
 
-    def _arm_at_goal(self, m, obs) -> bool:
+    def _arm_at_goal(self, m, obs, slack: float = 1.0) -> bool:
         """Lift, extension and yaw within tolerance and still; the wrist pitch only roughly
         (it sags under a heavy object, which does not matter for letting go)."""
         place = self.config.place
         error = np.abs(obs.arm - [m.arm_goal[n] for n in ARM_JOINTS])
-        tolerance = [place.joint_tolerance] * 3 + [place.pitch_tolerance]
+        tolerance = slack * np.array([place.joint_tolerance] * 3 + [place.pitch_tolerance])
         return bool(np.all(error < tolerance) and np.all(np.abs(obs.arm_v) < 0.05))
 
     def _arm_stalled(self, m, obs) -> bool:
@@ -379,8 +384,12 @@ class EspPolicy(LeafSystem):
 
     def _phase_place_arm(self, m, obs) -> None:
         lowering = not m.arm_plan
+        stalled = self._arm_stalled(m, obs)
         # Lowering onto the surface may end in contact before the goal: that is placing.
-        if self._arm_at_goal(m, obs) or (lowering and self._arm_stalled(m, obs)):
+        # Elsewhere a joint held a little off its goal (a heavy object, a light touch) is
+        # close enough once the arm has come to rest.
+        if (self._arm_at_goal(m, obs) or (lowering and stalled)
+                or (stalled and self._arm_at_goal(m, obs, slack=3.0))):
             if m.arm_plan:
                 m.arm_goal = m.arm_plan.pop(0)
                 m.arm_waypoint_start = obs.t
@@ -434,8 +443,17 @@ class EspPolicy(LeafSystem):
         """Advance the base follower; False (and a failure) when the base is stuck."""
         if m.follower is None:
             return True
+        if m.base_command is None:  # a new follower: it gets its own time and a margin
+            m.follow_deadline = obs.t + 1.5 * m.follower.duration + 3.0
         m.base_command = m.follower.update(obs.base, self._dt)
-        if m.follower.stuck:
+        overran = obs.t > m.follow_deadline and not m.follower.done
+        if (overran or m.follower.stuck) and m.phase.startswith("place"):
+            # Near a receptacle the base may touch it while turning or closing in; where it
+            # stopped is good enough, as the next step measures where the base is.
+            m.follower, m.base_hold = None, tuple(map(float, obs.base))
+            m.events.append((round(obs.t, 2), "base_stopped_short", m.phase))
+            return True
+        if m.follower.stuck or overran:
             m.base_hold = tuple(map(float, obs.base))
             if m.phase == "navigate":
                 m.follower = None  # replan from here

@@ -119,6 +119,7 @@ class ArmIK:
         *,
         wrist: str = "down",
         initial: dict[str, float] | None = None,
+        limits: dict[str, tuple[float, float]] | None = None,
     ) -> IKResult:
         """Joints that put the grasp centre at `target_in_base` (3,), m, in the base frame.
 
@@ -126,7 +127,8 @@ class ArmIK:
         and lift, extension and yaw are solved; with "free" all five are free and only the
         position counts. `initial`
         (keyed by JOINTS, missing ones from GRIPPER_DOWN and mid-range) seeds the first
-        start. Never raises for an unreachable target: it reports success False."""
+        start. `limits` narrows joints' ranges (keyed by JOINTS) for this solve. Never raises
+        for an unreachable target: it reports success False."""
         target = np.asarray(target_in_base, dtype=float)
         if target.shape != (3,) or not np.all(np.isfinite(target)):
             raise ConfigError(
@@ -137,7 +139,14 @@ class ArmIK:
             raise ConfigError(f"IK wrist mode {wrist!r}; expected one of {sorted(WRIST_MODES)}")
         held = WRIST_MODES[wrist]
         free = np.array(_FREE[held is not None])
-        low, high = self.lower + self.config.joint_margin, self.upper - self.config.joint_margin
+        lower, upper = self.lower.copy(), self.upper.copy()
+        for name, (lo, hi) in (limits or {}).items():
+            if name not in JOINTS or not lo <= hi:
+                raise ConfigError(f"IK limits: {name!r}: ({lo}, {hi}); expected lower <= upper "
+                                  f"for one of {JOINTS}")
+            i = JOINTS.index(name)
+            lower[i], upper[i] = max(lower[i], lo), min(upper[i], hi)
+        low, high = lower + self.config.joint_margin, upper - self.config.joint_margin
         start = self._start(initial, held)
         rng = np.random.default_rng(self.config.seed)
         best: _Attempt | None = None

@@ -118,3 +118,22 @@ def test_bad_input_raises_config_error(ik):
         ik.forward({"joint_elbow": 1.0})
     with pytest.raises(ConfigError, match="IKConfig"):
         ArmIK(IKConfig(tolerance=0.0))
+
+
+def test_level_wrist_and_narrowed_yaw(ik):
+    from sp_drake.planning.arm_ik import GRIPPER_LEVEL
+
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        joints = {**GRIPPER_LEVEL, "joint_lift": rng.uniform(0.3, 1.0),
+                  "arm": rng.uniform(0.05, 0.45), "joint_wrist_yaw": rng.uniform(-0.8, 0.8)}
+        result = ik.solve(ik.forward(joints), wrist="level",
+                          limits={"joint_wrist_yaw": (-1.0, 1.0)})
+        assert result.success, result.reason
+        assert result.joints["joint_wrist_pitch"] == GRIPPER_LEVEL["joint_wrist_pitch"]
+        assert -1.0 <= result.joints["joint_wrist_yaw"] <= 1.0
+    # Folded back over the base the grasp centre is at +y: out of reach with yaw near 0.
+    folded = ik.forward({**GRIPPER_LEVEL, "joint_lift": 0.8, "joint_wrist_yaw": 3.1})
+    assert not ik.solve(folded, wrist="level", limits={"joint_wrist_yaw": (-1.0, 1.0)}).success
+    with pytest.raises(ConfigError):
+        ik.solve(folded, limits={"elbow": (0.0, 1.0)})
