@@ -16,7 +16,8 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 
 from sp_drake.esp.config import EspConfig
-from sp_drake.esp.policy import CARRY_POSE, EspPolicy
+from sp_drake.esp.policy import EspPolicy
+from sp_drake.esp.policy_memory import CARRY_POSE
 from sp_drake.perception.grid import GridSpec
 from sp_drake.perception.mapping_system import SPMapping
 from sp_drake.perception.sp_system import SPPerception

@@ -1,0 +1,182 @@
+"""Exploration and navigation phases of the eSP policy: a panoramic turn, frontiers
+with head sweeps, then the largest SP instance on the map, reached with the OMPL planner
+and the differential-drive follower (replanning when the map shows the path blocked)."""
+
+import math
+
+import numpy as np
+
+from sp_drake.perception.semantic_map import SemanticMap
+from sp_drake.planning.base_controller import DiffDriveFollower
+from sp_drake.planning.base_planner import goal_poses, inflate, plan_path
+from sp_drake.planning.frontiers import (choose_frontier, frontier_clusters, frontier_mask,
+                                         goal_near_frontier)
+from sp_drake.esp.policy_memory import start_follower
+
+BLOCK_CHECK_SKIP = 0.2  # m around the robot that a blocked-path check ignores
+
+
+class ExploreAndNavigate:
+    """Mixed into `EspPolicy`: needs its `config`, `floor_object`, `_dt`, `_enter`, `_fail`."""
+
+    def _phase_start(self, m, obs) -> None:
+        m.head = (0.0, self.config.explore.head_tilt)
+        theta = float(obs.base[2])
+        m.headings = [theta + k * 2 * math.pi / 3 for k in (1, 2, 3)]
+        self._enter(m, obs, "panorama")
+
+    def _phase_panorama(self, m, obs) -> None:
+        """A full turn in place, a third at a time (a turn takes the short way)."""
+        if not self._follow(m, obs) or m.follower is not None:
+            return
+        if m.headings:
+            start_follower(m, DiffDriveFollower.turn_to(obs.base, m.headings.pop(0),
+                                                self.config.follower))
+            return
+        self._enter(m, obs, "explore")
+
+    def _phase_explore(self, m, obs) -> None:
+        budget = self.config.explore
+        if m.frames_seen >= budget.max_steps:
+            return self._enter(m, obs, "select_goal", "step budget spent")
+        if m.follower is None:
+            goal = self._frontier_goal(m, obs)
+            if goal is None:
+                return self._enter(m, obs, "select_goal", "no frontier left")
+            return
+        if self._follow(m, obs) and m.follower is None:
+            m.sweep = [budget.sweep_pan, -budget.sweep_pan, 0.0]
+            self._enter(m, obs, "sweep")
+
+    def _phase_sweep(self, m, obs) -> None:
+        if obs.t - m.phase_start < 0.5 or obs.frame.index <= m.frame_mark:
+            return
+        if m.sweep:
+            m.head = (m.sweep.pop(0), m.head[1])
+            m.phase_start, m.frame_mark = obs.t, obs.frame.index
+            return
+        self._enter(m, obs, "explore")
+
+    def _frontier_goal(self, m, obs):
+        semantic_map = obs.map
+        grid = semantic_map.grid
+        valid = self._valid(semantic_map)
+        clusters = frontier_clusters(frontier_mask(semantic_map.explored(), semantic_map.free()),
+                                     grid, min_size=self.config.explore.min_frontier_cells)
+        while clusters and m.frontier_fails < self.config.explore.max_frontier_tries:
+            frontier = choose_frontier(clusters, obs.base[:2], grid=grid)
+            if frontier is None:
+                return None
+            clusters = [c for c in clusters if c is not frontier]
+            goal_xy = goal_near_frontier(frontier, valid, grid, obs.base[:2])
+            if goal_xy is None:
+                m.frontier_fails += 1
+                continue
+            heading = math.atan2(frontier.centroid_xy[1] - goal_xy[1],
+                                 frontier.centroid_xy[0] - goal_xy[0])
+            if self._plan_to(m, obs, valid, np.array([[*goal_xy, heading]])):
+                return goal_xy
+            m.frontier_fails += 1
+        return None
+
+    def _phase_select_goal(self, m, obs) -> None:
+        min_height = None if self.floor_object else self.config.place.min_height
+        instances = obs.map.sp_instances(min_height=min_height)
+        ids, counts = np.unique(instances[instances > 0], return_counts=True)
+        if not len(ids):
+            return self._fail(m, obs, "wrong_sp", "no_sp: the SP map is empty after exploring")
+        m.candidates = [instances == i for i in ids[np.argsort(-counts)]]
+        self._enter(m, obs, "plan_goal")
+
+    def _phase_plan_goal(self, m, obs) -> None:
+        valid = self._valid(obs.map)
+        reach = self.config.planner.robot_radius + self.config.navigation_margin
+        while m.candidates:
+            region = m.candidates.pop(0)
+            goals = goal_poses(region, valid, obs.map.grid, max_distance=reach,
+                               robot_xy=obs.base[:2])
+            if len(goals) and self._plan_to(m, obs, valid, goals):
+                m.goal_region = region
+                return self._enter(m, obs, "navigate")
+            m.events.append((round(obs.t, 2), "goal_unreachable", f"{int(region.sum())} cells"))
+        self._fail(m, obs, "navigation", "no_path: no SP instance can be reached")
+
+    def _phase_navigate(self, m, obs) -> None:
+        if m.follower is not None and self._path_blocked(m, obs):
+            m.follower = None
+        if m.follower is None:
+            m.replans += 1
+            if m.replans > 3:
+                return self._fail(m, obs, "navigation", "blocked: replanned 3 times")
+            valid = self._valid(obs.map)
+            reach = self.config.planner.robot_radius + self.config.navigation_margin
+            goals = goal_poses(m.goal_region, valid, obs.map.grid, max_distance=reach,
+                               robot_xy=obs.base[:2])
+            if not len(goals) or not self._plan_to(m, obs, valid, goals):
+                return self._fail(m, obs, "navigation", "no_path: the goal became unreachable")
+            return
+        if self._follow(m, obs) and m.follower is None:
+            m.head = (0.0, self.config.place.head_tilt)
+            self._enter(m, obs, "place_find")
+
+    def _valid(self, semantic_map: SemanticMap) -> np.ndarray:
+        """Cells the base centre may occupy: not within the robot radius of an obstacle."""
+        return ~inflate(semantic_map.occupied(), semantic_map.grid,
+                        self.config.planner.robot_radius)
+
+    def _plan_to(self, m, obs, valid, goals) -> bool:
+        result = plan_path(valid, obs.map.grid, obs.base, goals, self.config.planner)
+        m.planning_s += result.planning_time
+        if result.path is None:
+            return False
+        m.plans.append(result.path)
+        m.goal_pose = result.path[-1]
+        start_follower(m, DiffDriveFollower(obs.base, result.path, self.config.follower))
+        return True
+
+    def _path_blocked(self, m, obs) -> bool:
+        """Whether the rest of the path now crosses an obstacle seen since planning."""
+        remaining = m.follower.remaining()
+        if len(remaining) == 0:
+            return False
+        valid = self._valid(obs.map)
+        points = np.vstack([obs.base[None, :2], remaining[:, :2]])
+        for a, b in zip(points[:-1], points[1:]):
+            n = max(2, int(np.hypot(*(b - a)) / 0.05) + 1)
+            probes = np.linspace(a, b, n)
+            # The robot may stand on an inflated fringe (it started or stopped there).
+            probes = probes[np.hypot(*(probes - obs.base[:2]).T) > BLOCK_CHECK_SKIP]
+            cells = obs.map.grid.cells(probes)
+            inside = obs.map.grid.inside(cells)
+            if not np.all(valid[cells[inside, 0], cells[inside, 1]]):
+                return True
+        return False
+
+    def _follow(self, m, obs) -> bool:
+        """Advance the base follower; False (and a failure) when the base is stuck."""
+        if m.follower is None:
+            return True
+        if m.base_command is None:  # a new follower: it gets its own time and a margin
+            m.follow_deadline = obs.t + 1.5 * m.follower.duration + 3.0
+        m.base_command = m.follower.update(obs.base, self._dt)
+        overran = obs.t > m.follow_deadline and not m.follower.done
+        if (overran or m.follower.stuck) and m.phase.startswith("place"):
+            # Near a receptacle the base may touch it while turning or closing in; where it
+            # stopped is good enough, as the next step measures where the base is.
+            m.follower, m.base_hold = None, tuple(map(float, obs.base))
+            m.events.append((round(obs.t, 2), "base_stopped_short", m.phase))
+            return True
+        if m.follower.stuck or overran:
+            m.base_hold = tuple(map(float, obs.base))
+            if m.phase == "navigate":
+                m.follower = None  # replan from here
+                return False
+            if m.phase in ("explore", "panorama"):
+                m.follower, m.frontier_fails = None, m.frontier_fails + 1
+                return False
+            self._fail(m, obs, "place" if m.phase.startswith("place") else "navigation",
+                       "base_stuck")
+            return False
+        if m.follower.done:
+            m.follower, m.base_hold = None, tuple(m.base_command.q)
+        return True

@@ -1,0 +1,181 @@
+"""Place phases of the eSP policy (HomeRobot's heuristic, made to work with a Stretch
+holding an object level by its side): turn until a valid SP prediction is in view, take the
+centre of the largest flat slab, face it, close in, turn the arm to it, lift the object over
+what is in the way, swing the wrist out, reach, lower until contact, let go."""
+
+import math
+
+import numpy as np
+
+from sp_drake.esp.place_geometry import (base_from_world, free_run, grasp_target, obstacle_top,
+                                         scene_points_world, sp_points_world, world_from_base)
+from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
+                                        PLACE_YAW_RANGE, Solved, start_follower)
+from sp_drake.planning.base_controller import DiffDriveFollower, wrap
+from sp_drake.planning.base_planner import inflate
+from sp_drake.planning.placement_point import height_filter, largest_slab_point
+
+
+class Place:
+    """Mixed into `EspPolicy`: needs its `config`, `ik`, `hang`, `floor_object`, `_follow`,
+    `_enter`, `_fail`."""
+
+    def _phase_place_find(self, m, obs) -> None:
+        if m.follower is not None:
+            self._follow(m, obs)
+            return
+        # A frame taken after the head and base have settled.
+        if obs.t - m.phase_start < 0.6 or obs.frame.index <= m.frame_mark + 1:
+            return
+        point = self._placement_point(obs)
+        if point is not None:
+            m.place_point = point
+            m.sweep_top = obstacle_top(scene_points_world(obs.frame), obs.base[:2], point[:2],
+                                       radius=self.config.place.sweep_radius)
+            return self._enter(m, obs, "place_approach" if not m.approached else "place_plan")
+        m.turns += 1
+        if m.turns > self.config.place.max_turns:
+            return self._fail(m, obs, "place", "no_placement_point: no valid SP in a full turn")
+        step = math.radians(self.config.place.turn_step_deg)
+        start_follower(m, DiffDriveFollower.turn_to(obs.base, obs.base[2] + step, self.config.follower))
+        m.phase_start, m.frame_mark = obs.t, obs.frame.index
+
+    def _phase_place_approach(self, m, obs) -> None:
+        if m.follower is None:
+            dx, dy = m.place_point[:2] - obs.base[:2]
+            heading = math.atan2(dy, dx)
+            start_follower(m, DiffDriveFollower.turn_to(obs.base, heading, self.config.follower))
+            m.arm_plan = ["forward"]
+            return
+        if not self._follow(m, obs) or m.follower is not None:
+            return
+        if m.arm_plan == ["forward"]:
+            m.arm_plan = []
+            distance = float(np.hypot(*(m.place_point[:2] - obs.base[:2])))
+            wanted = distance - self.config.place.approach_distance
+            blocked = inflate(obs.map.occupied(), obs.map.grid,
+                              self.config.planner.robot_radius - 0.05)
+            run = free_run(blocked, obs.map.grid, obs.base, max(0.0, wanted))
+            if run > 0.02:
+                start_follower(m, DiffDriveFollower.drive_forward(obs.base, run, self.config.follower))
+                return
+        m.approached = True
+        self._enter(m, obs, "place_find", "re-estimate after closing in")
+
+    def _phase_place_plan(self, m, obs) -> None:
+        """Check the IK for the pose the base will turn to (the arm, along the base's -y,
+        facing the point), then turn with the gripper still folded over the base."""
+        dx, dy = m.place_point[:2] - obs.base[:2]
+        m.goal_pose = np.array([obs.base[0], obs.base[1], wrap(math.atan2(dy, dx) + math.pi / 2)])
+        result = self._solve_ik(m, obs, m.goal_pose)
+        if not result.success:
+            return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
+        start_follower(m, DiffDriveFollower.turn_to(obs.base, m.goal_pose[2], self.config.follower))
+        self._enter(m, obs, "place_turn")
+
+    def _phase_place_turn(self, m, obs) -> None:
+        """Once turned, re-solve from where the base really is, and plan the arm: lift above
+        the surface, swing the wrist out (through pointing ahead, along the receptacle's
+        edge, not into it), reach out high, lower."""
+        if not self._follow(m, obs) or m.follower is not None:
+            return
+        result = self._solve_ik(m, obs, obs.base)
+        if not result.success:
+            return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
+        goal = {n: result.joints[n] for n in ARM_JOINTS}
+        high = self._reach_lift(m, goal["joint_lift"], result.target)
+        folded = {**m.arm_goal, "joint_lift": min(high, FOLDED_LIFT_MAX)}
+        ahead = {**folded, "joint_wrist_yaw": math.pi / 2}
+        out = {**ahead, "joint_lift": high, "joint_wrist_yaw": goal["joint_wrist_yaw"],
+               "joint_wrist_pitch": goal["joint_wrist_pitch"]}
+        m.arm_plan = [ahead, {**ahead, "joint_lift": high}, out, {**goal, "joint_lift": high},
+                      goal]
+        m.arm_goal, m.arm_waypoint_start = folded, obs.t
+        self._enter(m, obs, "place_arm")
+
+    def _reach_lift(self, m, goal_lift: float, target_B) -> float:
+        """The lift to reach out at: `reach_lift` above the goal, and high enough that the
+        object's bottom clears the tallest thing seen between the robot and the point."""
+        place = self.config.place
+        bottom = float(target_B[2]) - self.hang
+        needed = max(place.reach_lift, m.sweep_top + place.object_clearance - bottom)
+        lift_max = self.ik.limits()["joint_lift"][1] - 1e-3
+        return max(min(goal_lift + needed, lift_max), goal_lift)
+
+    def _solve_ik(self, m, obs, base_pose):
+        place = self.config.place
+        point_B = base_from_world(m.place_point[None], base_pose)[0]
+        target = grasp_target(point_B, self.hang, release_clearance=place.release_clearance,
+                              object_clearance=place.object_clearance)
+        result = self.ik.solve(target, wrist="level", initial=PLACE_START,
+                               limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
+        m.events.append((round(obs.t, 2), "ik", f"target {np.round(target, 3).tolist()}, "
+                                     f"error {result.error:.4f} m"))
+        return Solved(result.success, result.joints, result.reason, target)
+
+    def _arm_at_goal(self, m, obs, slack: float = 1.0) -> bool:
+        """Lift, extension and yaw within tolerance and still; the wrist pitch only roughly
+        (it sags under a heavy object, which does not matter for letting go)."""
+        place = self.config.place
+        error = np.abs(obs.arm - [m.arm_goal[n] for n in ARM_JOINTS])
+        tolerance = slack * np.array([place.joint_tolerance] * 3 + [place.pitch_tolerance])
+        return bool(np.all(error < tolerance) and np.all(np.abs(obs.arm_v) < 0.05))
+
+    def _arm_stalled(self, m, obs) -> bool:
+        """Still for a second and more than half a second into the waypoint."""
+        moving = np.abs(obs.arm_v).max() > 0.01
+        if moving or obs.t - m.arm_waypoint_start < 0.5:
+            m.arm_still_since = obs.t
+        return obs.t - m.arm_still_since >= 1.0
+
+    def _check_arm_time(self, m, obs) -> None:
+        if obs.t - m.arm_waypoint_start > self.config.place.waypoint_timeout:
+            error = np.abs(obs.arm - [m.arm_goal[n] for n in ARM_JOINTS])
+            waypoint = len(m.arm_plan)
+            self._fail(m, obs, "place", f"arm_blocked: {waypoint} waypoints before the goal, "
+                                        f"joint errors {np.round(error, 3).tolist()}")
+
+    def _phase_place_arm(self, m, obs) -> None:
+        lowering = not m.arm_plan
+        stalled = self._arm_stalled(m, obs)
+        # Lowering onto the surface may end in contact before the goal: that is placing.
+        # Elsewhere a joint held a little off its goal (a heavy object, a light touch) is
+        # close enough once the arm has come to rest.
+        if (self._arm_at_goal(m, obs) or (lowering and stalled)
+                or (stalled and self._arm_at_goal(m, obs, slack=3.0))):
+            if m.arm_plan:
+                m.arm_goal = m.arm_plan.pop(0)
+                m.arm_waypoint_start = obs.t
+                return
+            m.release = True
+            return self._enter(m, obs, "release")
+        self._check_arm_time(m, obs)
+
+    def _phase_release(self, m, obs) -> None:
+        if obs.t - m.phase_start >= self.config.place.settle_time:
+            m.arm_goal = {**m.arm_goal, "arm": 0.0}
+            self._enter(m, obs, "retract")
+
+    def _phase_retract(self, m, obs) -> None:
+        if abs(obs.arm[1] - m.arm_goal["arm"]) < 0.02 or obs.t - m.phase_start > 5.0:
+            m.done = True
+            self._enter(m, obs, "done")
+
+    def _placement_point(self, obs) -> np.ndarray | None:
+        place = self.config.place
+        points_W = sp_points_world(obs.frame)
+        if not len(points_W):
+            return None
+        points_B = base_from_world(points_W, obs.base)
+        if self.floor_object:
+            points_B = height_filter(points_B, -0.05, 0.05)
+        else:
+            points_B = height_filter(points_B, place.min_height, place.max_height)
+        near = np.hypot(points_B[:, 0], points_B[:, 1]) <= place.max_distance
+        points_B = points_B[near]
+        if len(points_B) < place.min_points:
+            return None
+        slab = largest_slab_point(points_B, xy_radius=place.slab_xy_radius, z_tol=place.slab_z_tol)
+        if slab is None:
+            return None
+        return world_from_base(slab.point[None], obs.base)[0]
