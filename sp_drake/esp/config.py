@@ -36,7 +36,11 @@ class PlaceConfig:
     max_height: float = 1.4
     slab_xy_radius: float = 0.20
     slab_z_tol: float = 0.015
-    approach_distance: float = 0.385  # drive forward while farther than this
+    # Drive to this distance from the point before turning the arm to it. HomeRobot's 0.385
+    # m suits its gripper-down pose; held level by its side, the object is 0.415 m out from
+    # the base with the arm retracted, so the arm reaches from a little farther.
+    approach_distance: float = 0.47
+    ik_shifts: list[float] = field(default_factory=lambda: [0.0, 0.08, -0.08])  # m, base x
     release_clearance: float = 0.15  # grasp centre above the point (at least)
     object_clearance: float = 0.04  # the object's bottom above the point (at least)
     reach_lift: float = 0.08  # m higher while reaching out, lowered at the end

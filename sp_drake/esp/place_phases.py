@@ -41,23 +41,29 @@ class Place:
         m.phase_start, m.frame_mark = obs.t, obs.frame.index
 
     def _phase_place_approach(self, m, obs) -> None:
-        if m.follower is None:
+        """Face the point, then drive straight (forward or back, as far as the map shows
+        free) until it is `approach_distance` away: where the arm, once turned to it,
+        reaches it best."""
+        if m.follower is None and not m.facing:
             dx, dy = m.place_point[:2] - obs.base[:2]
-            heading = math.atan2(dy, dx)
-            start_follower(m, DiffDriveFollower.turn_to(obs.base, heading, self.config.follower))
-            m.arm_plan = ["forward"]
+            start_follower(m, DiffDriveFollower.turn_to(obs.base, math.atan2(dy, dx),
+                                                        self.config.follower))
+            m.facing = True
             return
         if not self._follow(m, obs) or m.follower is not None:
             return
-        if m.arm_plan == ["forward"]:
-            m.arm_plan = []
+        if not m.closed_in:
+            m.closed_in = True
             distance = float(np.hypot(*(m.place_point[:2] - obs.base[:2])))
             wanted = distance - self.config.place.approach_distance
             blocked = inflate(obs.map.occupied(), obs.map.grid,
                               self.config.planner.robot_radius - 0.05)
-            run = free_run(blocked, obs.map.grid, obs.base, max(0.0, wanted))
+            x, y, theta = obs.base
+            direction = (x, y, theta if wanted >= 0 else theta + math.pi)
+            run = free_run(blocked, obs.map.grid, direction, abs(wanted))
             if run > 0.02:
-                start_follower(m, DiffDriveFollower.drive_forward(obs.base, run, self.config.follower))
+                start_follower(m, DiffDriveFollower.drive_forward(
+                    obs.base, math.copysign(run, wanted), self.config.follower))
                 return
         m.approached = True
         self._enter(m, obs, "place_find", "re-estimate after closing in")
@@ -103,14 +109,20 @@ class Place:
         return max(min(goal_lift + needed, lift_max), goal_lift)
 
     def _solve_ik(self, m, obs, base_pose):
+        """IK above the placement point; if it is just out of reach, above a point a little
+        along the base's x (the slab extends `slab_xy_radius` around its centre)."""
         place = self.config.place
         point_B = base_from_world(m.place_point[None], base_pose)[0]
-        target = grasp_target(point_B, self.hang, release_clearance=place.release_clearance,
-                              object_clearance=place.object_clearance)
-        result = self.ik.solve(target, wrist="level", initial=PLACE_START,
-                               limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
+        for shift in place.ik_shifts:
+            target = grasp_target(point_B + [shift, 0.0, 0.0], self.hang,
+                                  release_clearance=place.release_clearance,
+                                  object_clearance=place.object_clearance)
+            result = self.ik.solve(target, wrist="level", initial=PLACE_START,
+                                   limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
+            if result.success:
+                break
         m.events.append((round(obs.t, 2), "ik", f"target {np.round(target, 3).tolist()}, "
-                                     f"error {result.error:.4f} m"))
+                                                f"error {result.error:.4f} m"))
         return Solved(result.success, result.joints, result.reason, target)
 
     def _arm_at_goal(self, m, obs, slack: float = 1.0) -> bool:

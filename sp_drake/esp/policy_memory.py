@@ -54,6 +54,8 @@ class PolicyMemory:
     place_point: np.ndarray | None = None  # world (3,)
     sweep_top: float = 0.0  # m, tallest point seen between the robot and the place point
     arm_still_since: float = 0.0
+    facing: bool = False  # place: turned to face the point
+    closed_in: bool = False  # place: drove to the approach distance
     approached: bool = False
     trace: list = field(default_factory=list)  # (t, x, y, theta)
     plans: list = field(default_factory=list)  # every planned path (N, 3)
