@@ -62,6 +62,10 @@ class TrainConfig:
     gamma: float = 0.1
     grad_clip: float = 1.0  # max gradient norm (0: off)
     bce_weight: float = 0.0  # loss = dice + bce_weight * BCE
+    # Train only on samples with a visible target: the dice loss of an empty target only
+    # pushes predictions to zero, and where most of a category's samples are empty the
+    # model learns to predict it nowhere.
+    targets_only: bool = False
     seed: int = 0
     precision: str = "auto"  # auto (bf16 where the CPU has it) | fp32 | bf16
     augment: bool = True
@@ -340,7 +344,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
 
     size = tuple(config.model.input_size)
     train_src = SPDataset(config.data, "train", augment=config.augment and not config.preload,
-                          size=size, seed=config.seed)
+                          size=size, seed=config.seed, targets_only=config.targets_only)
     if len(train_src) < config.batch_size:
         raise ConfigError(f"{config.data}: {len(train_src)} train samples, fewer than "
                           f"batch_size {config.batch_size}")

@@ -26,7 +26,7 @@ SPLITS = ("train", "val", "test")
 class SPDataset(Dataset):
     def __init__(self, root, split: str = "train", *, augment: bool = False,
                  size: tuple[int, int] | None = None, categories=None, seed: int = 0,
-                 augment_config: AugmentConfig | None = None):
+                 augment_config: AugmentConfig | None = None, targets_only: bool = False):
         if split not in SPLITS:
             raise DatasetError(f"unknown split {split!r}; expected one of {SPLITS}")
         if augment and split != "train":
@@ -35,7 +35,8 @@ class SPDataset(Dataset):
         self.info = read_info(root)
         wanted = None if categories is None else {check_object_category(c) for c in categories}
         self.records = [r for r in read_manifest(root) if r["split"] == split
-                        and (wanted is None or r["category"] in wanted)]
+                        and (wanted is None or r["category"] in wanted)
+                        and (not targets_only or r["target_pixels"] > 0)]
         self.split = split
         self.augment = augment
         self.size = size

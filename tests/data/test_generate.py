@@ -111,3 +111,12 @@ def test_failed_scene_is_recorded_and_skipped(tmp_path, monkeypatch):
     assert [p["status"] for p in parts] == ["failed", "failed"]
     assert "could not lay out" in parts[0]["error"]
     assert read_manifest(tmp_path / "failing") == []
+
+
+def test_targets_only_keeps_the_samples_with_a_visible_target(tiny_dataset):
+    root, _ = tiny_dataset
+    everything = SPDataset(root, "train")
+    with_target = SPDataset(root, "train", targets_only=True)
+    assert all(r["target_pixels"] > 0 for r in with_target.records)
+    assert len(with_target) == sum(r["target_pixels"] > 0 for r in everything.records)
+    assert 0 < len(with_target) < len(everything)

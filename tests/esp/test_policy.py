@@ -1,0 +1,71 @@
+"""The task policy system with fixed inputs (FixValue): first moves, and failures by name."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from pydrake.common.value import AbstractValue
+from pydrake.systems.analysis import Simulator
+
+from sp_drake.esp.config import EspConfig
+from sp_drake.esp.diagram import start_positions
+from sp_drake.esp.policy import EspPolicy
+from sp_drake.perception.semantic_map import SemanticMap
+from sp_drake.perception.sp_system import SPFrame
+from sp_drake.sim.carried_object import CarriedObjectSpec
+from sp_drake.sim.sampler import sample_scene
+from sp_drake.sim.station import StationConfig, build_station
+from sp_drake.sim.stretch import StretchConfig
+
+START = (2.0, 1.5, 0.3)
+
+
+@pytest.fixture(scope="module")
+def station():
+    scene = replace(sample_scene(3, "living_room"), objects=[])
+    return build_station(scene, config=StationConfig(
+        time_step=0.01, static_objects=True, with_head_camera=False,
+        carried=CarriedObjectSpec(category="vase"),
+        stretch=StretchConfig(initial_positions=start_positions(START))))
+
+
+def _run(station, frame: SPFrame, seconds: float):
+    config = EspConfig()
+    policy = EspPolicy(plant=station.plant, stretch=station.stretch, category="vase",
+                       hang=station.carried.hang, config=config)
+    context = policy.CreateDefaultContext()
+    plant_context = station.plant.CreateDefaultContext()
+    state = station.plant.GetPositionsAndVelocities(plant_context, station.stretch.model)
+    policy.GetInputPort("stretch_state").FixValue(context, state)
+    policy.GetInputPort("sp_frame").FixValue(context, AbstractValue.Make(frame))
+    policy.GetInputPort("map").FixValue(context, AbstractValue.Make(
+        SemanticMap.centred(START[:2], config.map)))
+    policy.set_initial_command(context, start_positions(START))
+    Simulator(policy, context).AdvanceTo(seconds)
+    return policy, context
+
+
+def test_the_episode_opens_with_a_turn_in_place(station):
+    policy, context = _run(station, SPFrame(), 0.55)
+    memory = policy.GetOutputPort("status").Eval(context)
+    assert memory.phase == "panorama" and not memory.done
+    desired = policy.GetOutputPort("desired_state").Eval(context)
+    names = station.stretch.actuated_joints
+    q, v = desired[:len(names)], desired[len(names):]
+    index = {n: i for i, n in enumerate(names)}
+    assert q[index["joint_base_x"]] == pytest.approx(START[0], abs=1e-6)
+    assert q[index["joint_base_y"]] == pytest.approx(START[1], abs=1e-6)
+    assert q[index["joint_base_theta"]] > START[2] + 0.05  # turning left...
+    assert v[index["joint_base_x"]] == pytest.approx(0.0, abs=1e-9)  # ...in place
+    assert v[index["joint_base_theta"]] > 0
+    assert q[index["joint_lift"]] == pytest.approx(0.85, abs=0.01)  # carrying the object
+    assert policy.GetOutputPort("release").Eval(context)[0] == 0.0
+
+
+def test_an_unusable_frame_ends_the_episode_as_a_perception_failure(station):
+    policy, context = _run(station, SPFrame(index=0, time=0.0, error="nan_depth: NaN"), 0.25)
+    memory = policy.GetOutputPort("status").Eval(context)
+    assert memory.done and memory.failure == "perception"
+    assert memory.reason.startswith("nan_depth")
+    held = policy.GetOutputPort("desired_state").Eval(context)
+    assert held[0] == pytest.approx(START[0], abs=1e-6)  # and the robot holds still
