@@ -45,6 +45,7 @@ class PlaceConfig:
     object_clearance: float = 0.04  # the object's bottom above the point (at least)
     reach_lift: float = 0.08  # m higher while reaching out, lowered at the end
     sweep_radius: float = 0.3  # m around the robot-to-point line the object must clear
+    overhang_radius: float = 0.08  # m; a placement point needs free space this wide above
     turn_step_deg: float = 30.0
     max_turns: int = 12
     joint_tolerance: float = 0.02  # m or rad, lift, arm and wrist yaw at a waypoint

@@ -2,6 +2,7 @@
 how far the base may drive ahead on the map, and where the grasp centre must go."""
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from sp_drake.perception.grid import GridSpec
 from sp_drake.perception.sp_system import SPFrame
@@ -68,6 +69,21 @@ def free_run(occupied_inflated: np.ndarray, grid: GridSpec, pose, distance: floa
             break
         travelled += step
     return travelled
+
+
+def free_above(points: np.ndarray, cloud: np.ndarray, *, height: float,
+               radius: float) -> np.ndarray:
+    """Which `points` (N, 3) have no `cloud` point within `radius` in x/y between 3 cm and
+    `height` above them (room for an object that tall: not under a shelf board)."""
+    if not len(points) or not len(cloud):
+        return np.ones(len(points), dtype=bool)
+    tree = cKDTree(cloud[:, :2])
+    keep = np.ones(len(points), dtype=bool)
+    for i, neighbours in enumerate(tree.query_ball_point(points[:, :2], r=radius)):
+        if neighbours:
+            dz = cloud[neighbours, 2] - points[i, 2]
+            keep[i] = not np.any((dz > 0.03) & (dz < height))
+    return keep
 
 
 def grasp_target(point_B: np.ndarray, hang: float, *, release_clearance: float,

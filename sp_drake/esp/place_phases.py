@@ -7,8 +7,9 @@ import math
 
 import numpy as np
 
-from sp_drake.esp.place_geometry import (base_from_world, free_run, grasp_target, obstacle_top,
-                                         scene_points_world, sp_points_world, world_from_base)
+from sp_drake.esp.place_geometry import (base_from_world, free_above, free_run, grasp_target,
+                                         obstacle_top, scene_points_world, sp_points_world,
+                                         world_from_base)
 from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
                                         PLACE_YAW_RANGE, Solved, start_follower)
 from sp_drake.planning.base_controller import DiffDriveFollower, wrap
@@ -90,7 +91,8 @@ class Place:
             return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
         goal = {n: result.joints[n] for n in ARM_JOINTS}
         high = self._reach_lift(m, goal["joint_lift"], result.target)
-        folded = {**m.arm_goal, "joint_lift": min(high, FOLDED_LIFT_MAX)}
+        # The wrist turns ahead as high as the folded gripper may go, over beds and tables.
+        folded = {**m.arm_goal, "joint_lift": max(FOLDED_LIFT_MAX, float(obs.arm[0]))}
         ahead = {**folded, "joint_wrist_yaw": math.pi / 2}
         out = {**ahead, "joint_lift": high, "joint_wrist_yaw": goal["joint_wrist_yaw"],
                "joint_wrist_pitch": goal["joint_wrist_pitch"]}
@@ -182,9 +184,14 @@ class Place:
         if self.floor_object:
             points_B = height_filter(points_B, -0.05, 0.05)
         else:
-            points_B = height_filter(points_B, place.min_height, place.max_height)
+            points_B = height_filter(points_B, place.min_height,
+                                     min(place.max_height, self.reach_height))
         near = np.hypot(points_B[:, 0], points_B[:, 1]) <= place.max_distance
         points_B = points_B[near]
+        # Only where the object fits: nothing seen above the point up to its height.
+        scene_B = base_from_world(scene_points_world(obs.frame, stride=2), obs.base)
+        points_B = points_B[free_above(points_B, scene_B, height=self.object_height + 0.05,
+                                       radius=place.overhang_radius)]
         if len(points_B) < place.min_points:
             return None
         slab = largest_slab_point(points_B, xy_radius=place.slab_xy_radius, z_tol=place.slab_z_tol)

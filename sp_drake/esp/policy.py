@@ -39,12 +39,18 @@ class EspPolicy(ExploreAndNavigate, Place, LeafSystem):
     and ``status`` (PolicyMemory)."""
 
     def __init__(self, *, plant, stretch: Stretch, category: str, hang: float,
-                 config: EspConfig):
+                 object_height: float, config: EspConfig):
         super().__init__()
         self.config, self.category, self.hang = config, category, hang
         self.stretch = stretch
         self.floor_object = category in FLOOR_OBJECTS
         self.ik = ArmIK()
+        self.object_height = object_height  # of the held object, whose bottom is `hang` below
+        # The highest surface the held object can be lowered onto (lift at its top).
+        lift_top = self.ik.limits()["joint_lift"][1]
+        grasp_top = self.ik.forward({**GRIPPER_LEVEL, "joint_lift": lift_top})[2]
+        self.reach_height = grasp_top - max(config.place.release_clearance,
+                                            hang + config.place.object_clearance)
         limits = self.ik.limits()
         lower = [limits[n][0] for n in ARM_JOINTS]
         upper = [limits[n][1] for n in ARM_JOINTS]

@@ -1,0 +1,50 @@
+"""Place-step geometry: frames, the free run ahead, what the object must clear, overhangs."""
+
+import numpy as np
+import pytest
+
+from sp_drake.esp.place_geometry import (base_from_world, free_above, free_run, grasp_target,
+                                         obstacle_top, world_from_base)
+from sp_drake.perception.grid import GridSpec
+
+
+def test_base_and_world_frames_invert():
+    pose = (1.0, 2.0, 0.7)
+    points = np.array([[1.5, 2.5, 0.3], [0.0, 0.0, 1.0]])
+    assert np.allclose(world_from_base(base_from_world(points, pose), pose), points)
+    # The base's -y axis: a point to the robot's right.
+    right = world_from_base([[0.0, -1.0, 0.0]], (0.0, 0.0, 0.0))[0]
+    assert np.allclose(right, [0.0, -1.0, 0.0])
+
+
+def test_free_run_stops_at_an_obstacle():
+    grid = GridSpec.around((0.0, 0.0), size=4.0)
+    blocked = np.zeros(grid.shape, dtype=bool)
+    i, j = grid.cells((1.0, 0.0))
+    blocked[:, j:] = True  # a wall from x = 1.0 on
+    run = free_run(blocked, grid, (0.0, 0.0, 0.0), 2.0)
+    assert 0.9 <= run <= 1.0
+    assert free_run(blocked, grid, (0.0, 0.0, np.pi), 1.5) == pytest.approx(1.5)
+
+
+def test_obstacle_top_sees_only_near_the_way():
+    cloud = np.array([[0.5, 0.0, 0.6], [0.5, 1.0, 1.2], [0.5, 0.1, 2.0]])
+    assert obstacle_top(cloud, (0.0, 0.0), (1.0, 0.0), radius=0.3) == pytest.approx(0.6)
+
+
+def test_free_above_rejects_points_under_a_shelf_board():
+    board_low = np.array([[x, y, 0.5] for x in np.linspace(0, 0.4, 5) for y in (0.0, 0.1)])
+    board_high = board_low + [0.0, 0.0, 0.3]
+    top = np.array([[1.0, 0.0, 0.8]])
+    cloud = np.vstack([board_low, board_high, top])
+    keep = free_above(np.vstack([board_low[:1], top]), cloud, height=0.35, radius=0.08)
+    assert keep.tolist() == [False, True]
+    assert free_above(board_low[:1], cloud, height=0.2, radius=0.08).tolist() == [True]
+
+
+def test_grasp_target_clears_the_hanging_object():
+    point = np.array([0.0, -0.5, 0.75])
+    assert grasp_target(point, 0.05, release_clearance=0.15, object_clearance=0.04)[2] == \
+        pytest.approx(0.90)
+    assert grasp_target(point, 0.2, release_clearance=0.15, object_clearance=0.04)[2] == \
+        pytest.approx(0.99)
