@@ -1,7 +1,11 @@
 """Geometry of the place step, as pure functions: SP points in the robot's base frame,
-how far the base may drive ahead on the map, and where the grasp centre must go."""
+where to stand to place, how far the base may drive ahead on the map, what the object must
+clear, and where the grasp centre must go."""
+
+import math
 
 import numpy as np
+from scipy.ndimage import distance_transform_edt
 from scipy.spatial import cKDTree
 
 from sp_drake.perception.grid import GridSpec
@@ -84,6 +88,33 @@ def free_above(points: np.ndarray, cloud: np.ndarray, *, height: float,
             dz = cloud[neighbours, 2] - points[i, 2]
             keep[i] = not np.any((dz > 0.03) & (dz < height))
     return keep
+
+
+def placing_poses(point_xy, free: np.ndarray, grid: GridSpec, *, distances,
+                  angles_deg=(0.0, 20.0, -20.0, 40.0, -40.0)) -> np.ndarray:
+    """Base poses (K, 3) from which the arm (along the base's -y) points at `point_xy`
+    square to the receptacle's edge: out along the edge's normal (towards the free floor
+    cell nearest the point) by each of `distances`, the normal turned by each of
+    `angles_deg`, nearest-square first. Empty when no free cell is known."""
+    if not free.any():
+        return np.zeros((0, 3))
+    _, (rows, cols) = distance_transform_edt(~free, return_indices=True)
+    cell = grid.cells(point_xy)
+    if not grid.inside(cell):
+        return np.zeros((0, 3))
+    nearest = grid.centres(np.array([rows[cell[0], cell[1]], cols[cell[0], cell[1]]]))
+    normal = nearest - grid.centres(cell)  # cell to cell, so the grid adds no slant
+    if np.linalg.norm(normal) < 1e-6:
+        return np.zeros((0, 3))
+    base_angle = math.atan2(normal[1], normal[0])
+    poses = []
+    for angle in angles_deg:
+        a = base_angle + math.radians(angle)
+        n = np.array([math.cos(a), math.sin(a)])
+        for d in distances:
+            x, y = np.asarray(point_xy, dtype=float) + d * n
+            poses.append((x, y, math.atan2(-n[0], n[1])))
+    return np.array(poses)
 
 
 def grasp_target(point_B: np.ndarray, hang: float, *, release_clearance: float,

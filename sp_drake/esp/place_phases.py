@@ -8,8 +8,8 @@ import math
 import numpy as np
 
 from sp_drake.esp.place_geometry import (base_from_world, free_above, free_run, grasp_target,
-                                         obstacle_top, scene_points_world, sp_points_world,
-                                         world_from_base)
+                                         obstacle_top, placing_poses, scene_points_world,
+                                         sp_points_world, world_from_base)
 from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
                                         PLACE_YAW_RANGE, Solved, start_follower)
 from sp_drake.planning.base_controller import DiffDriveFollower, wrap
@@ -33,13 +33,36 @@ class Place:
             m.place_point = point
             m.sweep_top = obstacle_top(scene_points_world(obs.frame), obs.base[:2], point[:2],
                                        radius=self.config.place.sweep_radius)
-            return self._enter(m, obs, "place_approach" if not m.approached else "place_plan")
+            return self._enter(m, obs, "place_goto" if not m.approached else "place_plan")
+        if m.approached:  # the re-estimate saw nothing new: keep the point found before
+            return self._enter(m, obs, "place_plan", "kept the first placement point")
         m.turns += 1
         if m.turns > self.config.place.max_turns:
             return self._fail(m, obs, "place", "no_placement_point: no valid SP in a full turn")
         step = math.radians(self.config.place.turn_step_deg)
         start_follower(m, DiffDriveFollower.turn_to(obs.base, obs.base[2] + step, self.config.follower))
         m.phase_start, m.frame_mark = obs.t, obs.frame.index
+
+    def _phase_place_goto(self, m, obs) -> None:
+        """Plan to a pose square to the receptacle's edge with the arm facing the point, at
+        `approach_distance` (or a little farther); then look to the arm's side and estimate
+        the point again. If no such pose can be reached, close in straight instead."""
+        if m.follower is None and not m.closed_in:
+            m.closed_in = True
+            place = self.config.place
+            d = place.approach_distance
+            poses = placing_poses(m.place_point[:2], obs.map.free(), obs.map.grid,
+                                  distances=(d, d + 0.05, d + 0.1))
+            valid = ~inflate(obs.map.occupied(), obs.map.grid, place.placing_radius)
+            if not len(poses) or not self._plan_to(m, obs, valid, poses):
+                m.events.append((round(obs.t, 2), "no_placing_pose", "closing in straight"))
+                return self._enter(m, obs, "place_approach")
+            return
+        if not self._follow(m, obs) or m.follower is not None:
+            return
+        m.approached = True
+        m.head = (-math.pi / 2, self.config.place.head_tilt)
+        self._enter(m, obs, "place_find", "re-estimate from the placing pose")
 
     def _phase_place_approach(self, m, obs) -> None:
         """Face the point, then drive straight (forward or back, as far as the map shows
@@ -53,8 +76,8 @@ class Place:
             return
         if not self._follow(m, obs) or m.follower is not None:
             return
-        if not m.closed_in:
-            m.closed_in = True
+        if not m.facing_done:
+            m.facing_done = True
             distance = float(np.hypot(*(m.place_point[:2] - obs.base[:2])))
             wanted = distance - self.config.place.approach_distance
             blocked = inflate(obs.map.occupied(), obs.map.grid,

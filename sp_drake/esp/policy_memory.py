@@ -54,8 +54,9 @@ class PolicyMemory:
     place_point: np.ndarray | None = None  # world (3,)
     sweep_top: float = 0.0  # m, tallest point seen between the robot and the place point
     arm_still_since: float = 0.0
-    facing: bool = False  # place: turned to face the point
-    closed_in: bool = False  # place: drove to the approach distance
+    closed_in: bool = False  # place: planned to the placing pose
+    facing: bool = False  # place, closing in straight: turned to face the point
+    facing_done: bool = False  # ... and drove to the approach distance
     approached: bool = False
     trace: list = field(default_factory=list)  # (t, x, y, theta)
     plans: list = field(default_factory=list)  # every planned path (N, 3)

@@ -48,3 +48,19 @@ def test_grasp_target_clears_the_hanging_object():
         pytest.approx(0.90)
     assert grasp_target(point, 0.2, release_clearance=0.15, object_clearance=0.04)[2] == \
         pytest.approx(0.99)
+
+
+def test_placing_poses_stand_square_to_the_nearest_edge():
+    from sp_drake.esp.place_geometry import placing_poses
+
+    grid = GridSpec.around((1.0, 1.0), size=4.0)
+    centres = grid.centres(np.argwhere(np.ones(grid.shape, dtype=bool))).reshape(*grid.shape, 2)
+    table = (np.abs(centres[..., 0] - 1.0) < 0.5) & (np.abs(centres[..., 1] - 1.0) < 0.3)
+    point = (1.1, 1.2)  # 0.1 m inside the table's +y edge
+    poses = placing_poses(point, ~table, grid, distances=(0.5,), angles_deg=(0.0,))
+    assert poses.shape == (1, 3)
+    x, y, theta = poses[0]
+    assert x == pytest.approx(1.1, abs=0.03) and y == pytest.approx(1.7, abs=0.03)
+    arm = np.array([np.sin(theta), -np.cos(theta)])  # the base's -y axis
+    assert np.allclose(arm, [0.0, -1.0], atol=0.05)  # the arm points back at the table
+    assert len(placing_poses(point, np.zeros(grid.shape, bool), grid, distances=(0.5,))) == 0
