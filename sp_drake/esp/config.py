@@ -48,6 +48,7 @@ class PlaceConfig:
     # The base's footprint radius for the last metre to the placing pose: its box is 0.34 m
     # wide, so the planner's circle (robot_radius) is loose this close to furniture.
     placing_radius: float = 0.22
+    max_reach: float = 0.45  # m of arm extension a placing pose may count on (of 0.52)
     overhang_radius: float = 0.08  # m; a placement point needs free space this wide above
     turn_step_deg: float = 30.0
     max_turns: int = 12

@@ -83,6 +83,7 @@ def build_esp_diagram(scene: SceneSpec, *, category: str, carried: CarriedObject
     policy = builder.AddSystem(EspPolicy(plant=station.plant, stretch=station.stretch,
                                          category=category, hang=station.carried.hang,
                                          object_height=float(carried.size[2]),
+                                         object_radius=max(carried.size[:2]) / 2,
                                          config=config))
     for port in ("rgb_image", "depth_image", "label_image"):
         builder.Connect(plant_diagram.GetOutputPort(f"head_camera.{port}"),

@@ -90,6 +90,15 @@ def free_above(points: np.ndarray, cloud: np.ndarray, *, height: float,
     return keep
 
 
+def edge_distance(point_xy, free: np.ndarray, grid: GridSpec) -> float:
+    """Metres from `point_xy` to the nearest free floor cell (0 when it is on free floor,
+    inf when no free cell is known)."""
+    cell = grid.cells(point_xy)
+    if not free.any() or not grid.inside(cell):
+        return math.inf
+    return float(distance_transform_edt(~free)[cell[0], cell[1]]) * grid.resolution
+
+
 def placing_poses(point_xy, free: np.ndarray, grid: GridSpec, *, distances,
                   angles_deg=(0.0, 20.0, -20.0, 40.0, -40.0)) -> np.ndarray:
     """Base poses (K, 3) from which the arm (along the base's -y) points at `point_xy`

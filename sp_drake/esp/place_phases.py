@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 
-from sp_drake.esp.place_geometry import (base_from_world, free_above, free_run, grasp_target,
-                                         obstacle_top, placing_poses, scene_points_world,
-                                         sp_points_world, world_from_base)
+from sp_drake.esp.place_geometry import (base_from_world, edge_distance, free_above, free_run,
+                                         grasp_target, obstacle_top, placing_poses,
+                                         scene_points_world, sp_points_world, world_from_base)
 from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
                                         PLACE_YAW_RANGE, Solved, start_follower)
 from sp_drake.planning.base_controller import DiffDriveFollower, wrap
@@ -50,9 +50,14 @@ class Place:
         if m.follower is None and not m.closed_in:
             m.closed_in = True
             place = self.config.place
-            d = place.approach_distance
-            poses = placing_poses(m.place_point[:2], obs.map.free(), obs.map.grid,
-                                  distances=(d, d + 0.05, d + 0.1))
+            free = obs.map.free()
+            # Stand back far enough that the wrist, swinging out with the arm in, holds the
+            # object over free floor; the arm then reaches straight in over the edge.
+            edge = edge_distance(m.place_point[:2], free, obs.map.grid)
+            d = self.retracted_reach + min(edge, 0.4) + self.object_radius + 0.05
+            d = min(max(d, place.approach_distance), self.retracted_reach + place.max_reach)
+            poses = placing_poses(m.place_point[:2], free, obs.map.grid,
+                                  distances=(d, d + 0.05, d - 0.05))
             valid = ~inflate(obs.map.occupied(), obs.map.grid, place.placing_radius)
             if not len(poses) or not self._plan_to(m, obs, valid, poses):
                 m.events.append((round(obs.t, 2), "no_placing_pose", "closing in straight"))

@@ -39,13 +39,16 @@ class EspPolicy(ExploreAndNavigate, Place, LeafSystem):
     and ``status`` (PolicyMemory)."""
 
     def __init__(self, *, plant, stretch: Stretch, category: str, hang: float,
-                 object_height: float, config: EspConfig):
+                 object_height: float, object_radius: float, config: EspConfig):
         super().__init__()
         self.config, self.category, self.hang = config, category, hang
         self.stretch = stretch
         self.floor_object = category in FLOOR_OBJECTS
         self.ik = ArmIK()
         self.object_height = object_height  # of the held object, whose bottom is `hang` below
+        self.object_radius = object_radius  # half its larger horizontal extent
+        # How far out from the base the grasp centre is with the arm in and the wrist out.
+        self.retracted_reach = float(-self.ik.forward({**GRIPPER_LEVEL, "joint_lift": 0.5})[1])
         # The highest surface the held object can be lowered onto (lift at its top).
         lift_top = self.ik.limits()["joint_lift"][1]
         grasp_top = self.ik.forward({**GRIPPER_LEVEL, "joint_lift": lift_top})[2]

@@ -32,7 +32,8 @@ def station():
 def _run(station, frame: SPFrame, seconds: float):
     config = EspConfig()
     policy = EspPolicy(plant=station.plant, stretch=station.stretch, category="vase",
-                       hang=station.carried.hang, object_height=0.25, config=config)
+                       hang=station.carried.hang, object_height=0.25,
+                       object_radius=0.06, config=config)
     context = policy.CreateDefaultContext()
     plant_context = station.plant.CreateDefaultContext()
     state = station.plant.GetPositionsAndVelocities(plant_context, station.stretch.model)
