@@ -44,7 +44,7 @@ class PlaceConfig:
     release_clearance: float = 0.15  # grasp centre above the point (at least)
     object_clearance: float = 0.04  # the object's bottom above the point (at least)
     reach_lift: float = 0.08  # m higher while reaching out, lowered at the end
-    sweep_radius: float = 0.3  # m around the robot-to-point line the object must clear
+    sweep_radius: float = 0.25  # m around the place point where an overhang counts
     # The base's footprint radius for the last metre to the placing pose: its box is 0.34 m
     # wide, so the planner's circle (robot_radius) is loose this close to furniture.
     placing_radius: float = 0.22

@@ -60,6 +60,16 @@ def obstacle_top(points_W: np.ndarray, start_xy, end_xy, *, radius: float,
     return float(z.max()) if len(z) else 0.0
 
 
+def overhang_height(points_W: np.ndarray, point, *, radius: float) -> float:
+    """Height of the lowest thing seen over `point` (within `radius` in x/y, 3 cm or more
+    above it), such as the next shelf board; inf when nothing is."""
+    if not len(points_W):
+        return math.inf
+    near = np.hypot(*(points_W[:, :2] - np.asarray(point[:2])).T) <= radius
+    above = points_W[near & (points_W[:, 2] > float(point[2]) + 0.03), 2]
+    return float(above.min()) if len(above) else math.inf
+
+
 def free_run(occupied_inflated: np.ndarray, grid: GridSpec, pose, distance: float,
              step: float = 0.025) -> float:
     """How far (<= distance) the base can drive straight ahead before its centre enters an

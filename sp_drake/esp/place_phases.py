@@ -8,8 +8,9 @@ import math
 import numpy as np
 
 from sp_drake.esp.place_geometry import (base_from_world, edge_distance, free_above, free_run,
-                                         grasp_target, obstacle_top, placing_poses,
-                                         scene_points_world, sp_points_world, world_from_base)
+                                         grasp_target, obstacle_top, overhang_height,
+                                         placing_poses, scene_points_world, sp_points_world,
+                                         world_from_base)
 from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
                                         PLACE_YAW_RANGE, Solved, start_follower)
 from sp_drake.planning.base_controller import DiffDriveFollower, wrap
@@ -31,8 +32,11 @@ class Place:
         point = self._placement_point(obs)
         if point is not None:
             m.place_point = point
-            m.sweep_top = obstacle_top(scene_points_world(obs.frame), obs.base[:2], point[:2],
-                                       radius=self.config.place.sweep_radius)
+            cloud = scene_points_world(obs.frame)
+            m.overhang = overhang_height(cloud, point, radius=self.config.place.sweep_radius)
+            m.sweep_top = obstacle_top(cloud, obs.base[:2], point[:2],
+                                       radius=self.object_radius + 0.05,
+                                       max_height=min(m.overhang, 1.4) - 0.01)
             return self._enter(m, obs, "place_goto" if not m.approached else "place_plan")
         if m.approached:  # the re-estimate saw nothing new: keep the point found before
             return self._enter(m, obs, "place_plan", "kept the first placement point")
@@ -135,8 +139,10 @@ class Place:
         place = self.config.place
         bottom = float(target_B[2]) - self.hang
         needed = max(place.reach_lift, m.sweep_top + place.object_clearance - bottom)
+        # ... but under whatever hangs over the point (a shelf board), top and all.
+        room = m.overhang - place.object_clearance - (bottom + self.object_height)
         lift_max = self.ik.limits()["joint_lift"][1] - 1e-3
-        return max(min(goal_lift + needed, lift_max), goal_lift)
+        return max(min(goal_lift + needed, goal_lift + room, lift_max), goal_lift)
 
     def _solve_ik(self, m, obs, base_pose):
         """IK above the placement point; if it is just out of reach, above a point a little

@@ -53,6 +53,7 @@ class PolicyMemory:
     candidates: list = field(default_factory=list)  # other SP instances, largest first
     place_point: np.ndarray | None = None  # world (3,)
     sweep_top: float = 0.0  # m, tallest point seen between the robot and the place point
+    overhang: float = math.inf  # m, lowest thing seen above the place point
     arm_still_since: float = 0.0
     closed_in: bool = False  # place: planned to the placing pose
     facing: bool = False  # place, closing in straight: turned to face the point

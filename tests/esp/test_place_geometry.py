@@ -64,3 +64,11 @@ def test_placing_poses_stand_square_to_the_nearest_edge():
     arm = np.array([np.sin(theta), -np.cos(theta)])  # the base's -y axis
     assert np.allclose(arm, [0.0, -1.0], atol=0.05)  # the arm points back at the table
     assert len(placing_poses(point, np.zeros(grid.shape, bool), grid, distances=(0.5,))) == 0
+
+
+def test_overhang_is_the_board_above():
+    from sp_drake.esp.place_geometry import overhang_height
+
+    cloud = np.array([[0.0, 0.0, 0.5], [0.05, 0.0, 0.9], [0.0, 0.05, 1.3], [1.0, 0.0, 0.6]])
+    assert overhang_height(cloud, (0.0, 0.0, 0.5), radius=0.2) == pytest.approx(0.9)
+    assert overhang_height(cloud, (1.0, 0.0, 0.6), radius=0.2) == np.inf
