@@ -45,7 +45,7 @@ class EpisodeResult:
     path_length: float = 0.0
     sim_time: float = 0.0
     wall_time: float = 0.0
-    coverage_m2: float = 0.0  # explored floor area
+    coverage_m2: float = 0.0  # explored area inside the room
     room_area_m2: float = 0.0
     place_point: list[float] | None = None
     placement: dict | None = None
@@ -132,7 +132,11 @@ def _simulate(episode: Episode, method, config: EspConfig, meshcat, run: Episode
     result.steps = memory.frames_seen
     result.path_length = _path_length(memory.trace)
     result.sim_time = float(context.get_time())
-    result.coverage_m2 = float(semantic_map.explored().sum()) * semantic_map.grid.resolution ** 2
+    centres = semantic_map.grid.centres(np.indices(semantic_map.grid.shape).transpose(1, 2, 0))
+    in_room = ((centres[..., 0] > 0) & (centres[..., 0] < scene.room.width)
+               & (centres[..., 1] > 0) & (centres[..., 1] < scene.room.depth))
+    result.coverage_m2 = (float((semantic_map.explored() & in_room).sum())
+                          * semantic_map.grid.resolution ** 2)
     result.place_point = None if memory.place_point is None else [
         round(float(v), 4) for v in memory.place_point]
     result.placement = asdict(placement)
