@@ -16,7 +16,7 @@ from scipy import ndimage
 from sp_drake.errors import ConfigError, ImageError
 from sp_drake.perception.grid import GridSpec
 from sp_drake.sim.cameras import Intrinsics
-from sp_drake.sim.ground_truth import backproject
+from sp_drake.sim.ground_truth import backproject, check_depth
 
 _EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 
@@ -106,14 +106,8 @@ class SemanticMap:
                   X_WC: RigidTransform) -> None:
         """Add one frame: `depth` (H, W) metres (inf = no return), `sp_prob` (H, W) the
         per-pixel SP probability, camera pose `X_WC` (Drake camera convention)."""
-        depth = np.asarray(depth)
+        depth = check_depth(depth, intrinsics)
         sp_prob = np.asarray(sp_prob)
-        if depth.shape != (intrinsics.height, intrinsics.width) or not np.issubdtype(
-                depth.dtype, np.floating):
-            raise ImageError(f"depth: expected float {intrinsics.height}x{intrinsics.width} "
-                             f"metres, got {depth.dtype} {depth.shape}")
-        if np.isnan(depth).any():
-            raise ImageError("depth contains NaN; use inf for pixels with no return")
         if sp_prob.shape != depth.shape or not (np.issubdtype(sp_prob.dtype, np.floating)
                                                  or sp_prob.dtype == bool):
             raise ImageError(f"sp_prob: expected a float or bool {depth.shape} map like the "

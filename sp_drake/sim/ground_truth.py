@@ -31,7 +31,8 @@ def _check_labels(labels: np.ndarray, what: str) -> np.ndarray:
     return labels
 
 
-def _check_depth(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+def check_depth(depth: np.ndarray, intrinsics: Intrinsics) -> np.ndarray:
+    """`depth` if it is a float image of the camera's size without NaN, else ImageError."""
     depth = np.asarray(depth)
     if depth.shape != (intrinsics.height, intrinsics.width) or not np.issubdtype(
             depth.dtype, np.floating):
@@ -61,7 +62,7 @@ def receptacle_regions(labels: np.ndarray, category: str) -> np.ndarray:
 
 def backproject(depth: np.ndarray, intrinsics: Intrinsics, X_WC: RigidTransform) -> np.ndarray:
     """World points (H, W, 3) of every pixel; NaN where the depth has no return."""
-    depth = _check_depth(depth, intrinsics)
+    depth = check_depth(depth, intrinsics)
     h, w = depth.shape
     u, v = np.meshgrid(np.arange(w), np.arange(h))
     z = np.where(np.isfinite(depth) & (depth > 0), depth, np.nan).astype(np.float64)
