@@ -24,6 +24,7 @@ FAILURE_MODES = ("navigation", "place", "wrong_sp", "timeout", "perception")
 REST_SPEED = 0.02  # m/s: slower counts as at rest
 UPRIGHT_DEG = 20.0
 SURFACE_TOLERANCE = 0.05  # m between a point and the surface it is said to lie on
+FLOOR_CONTACT_HEIGHT = 0.03  # m
 
 
 @dataclass
@@ -38,39 +39,34 @@ class Placement:
 
 
 def carried_object_contacts(station, context) -> list[str]:
-    """Names of what the carried object touches ("floor", "wall", furniture or object names)."""
+    """Names of what the carried object touches: furniture or object names, "floor" or
+    "wall" (the room is one body; a contact below FLOOR_CONTACT_HEIGHT is the floor's)."""
     plant, carried = station.plant, station.carried
     results = plant.get_contact_results_output_port().Eval(plant.GetMyContextFromRoot(context))
     inspector = station.scene_graph.model_inspector()
     names = {body.index(): name for name, body in station.scene.bodies.items()}
     touched = set()
 
-    def other(body_a, body_b):
-        if body_a == carried.body.index():
-            return body_b
-        if body_b == carried.body.index():
-            return body_a
-        return None
+    def add(body_a, body_b, height: float) -> None:
+        if carried.body.index() not in (body_a, body_b):
+            return
+        index = body_b if body_a == carried.body.index() else body_a
+        if index in names:
+            touched.add(names[index])
+        elif index == plant.world_body().index():
+            touched.add("floor" if height < FLOOR_CONTACT_HEIGHT else "wall")
+        else:
+            touched.add(plant.get_body(index).name())
 
     for i in range(results.num_hydroelastic_contacts()):
         surface = results.hydroelastic_contact_info(i).contact_surface()
-        a = plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_M())).index()
-        b = plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_N())).index()
-        touched.add(other(a, b))
+        add(plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_M())).index(),
+            plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_N())).index(),
+            float(surface.centroid()[2]))
     for i in range(results.num_point_pair_contacts()):
         info = results.point_pair_contact_info(i)
-        touched.add(other(info.bodyA_index(), info.bodyB_index()))
-    touched.discard(None)
-    out = []
-    for index in touched:
-        body = plant.get_body(index)
-        if index in names:
-            out.append(names[index])
-        elif body.index() == plant.world_body().index():
-            out.append("room")
-        else:
-            out.append(body.name())
-    return sorted(out)
+        add(info.bodyA_index(), info.bodyB_index(), float(info.contact_point()[2]))
+    return sorted(touched)
 
 
 def measure_placement(station, context, *, released: bool) -> Placement:
@@ -81,17 +77,7 @@ def measure_placement(station, context, *, released: bool) -> Placement:
     tilt = math.degrees(math.acos(np.clip(X.rotation().matrix()[2, 2], -1.0, 1.0)))
     return Placement(position=X.translation().tolist(), tilt_deg=tilt,
                      speed=float(np.linalg.norm(V.translational())),
-                     supports=_room_parts(carried_object_contacts(station, context), station,
-                                          X.translation()),
-                     released=released)
-
-
-def _room_parts(names: list[str], station, position) -> list[str]:
-    """The world body carries floor and walls: tell them apart by height."""
-    out = [n for n in names if n != "room"]
-    if "room" in names:
-        out.append("floor" if position[2] < 0.05 else "wall")
-    return sorted(out)
+                     supports=carried_object_contacts(station, context), released=released)
 
 
 def is_success(category: str, scene: SceneSpec, placement: Placement) -> bool:
