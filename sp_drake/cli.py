@@ -273,14 +273,14 @@ def _esp_options(args) -> dict:
 
 def _esp_run(args) -> int:
     from sp_drake.esp.batch import make_esp_method, run_and_write, run_batch
-    from sp_drake.esp.config import EspConfig
+    from sp_drake.esp.config import EspConfig, load_esp_config
     from sp_drake.esp.episodes import load_episodes
     from sp_drake.esp.summary import write_summary
 
     episodes = load_episodes(args.episodes)
     if args.limit is not None:
         episodes.episodes = episodes.episodes[:args.limit]
-    config = EspConfig()
+    config = load_esp_config(args.config) if args.config else EspConfig()
     options = _esp_options(args)
     run_batch(episodes, method_name=args.sp_method, out=args.out, method_options=options,
               workers=args.workers, config=config,
@@ -484,6 +484,8 @@ def _add_esp(sub) -> None:
     run.add_argument("--limit", type=int, default=None, help="only the first N episodes")
     run.add_argument("--meshcat-episode", default=None,
                      help="also record this episode in Meshcat (HTML under meshcat/)")
+    run.add_argument("--config", type=Path, default=None,
+                     help="YAML of EspConfig fields (camera, periods, budgets, policy constants)")
     run.add_argument("--out", type=Path, required=True)
     run.add_argument("--quiet", action="store_true", help="no progress bar")
     run.set_defaults(func=_esp_run)

@@ -3,6 +3,9 @@ of the explore -> navigate -> place policy (defaults follow the paper's appendix
 HomeRobot's place heuristic where they give a number)."""
 
 from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
 
 from sp_drake.errors import ConfigError
 from sp_drake.perception.semantic_map import MapConfig
@@ -83,3 +86,15 @@ class EspConfig:
         if self.control_period < self.time_step:
             raise ConfigError("esp config: control_period must be at least time_step")
         return self
+
+
+def load_esp_config(path) -> EspConfig:
+    """An EspConfig from a YAML file of its fields (missing ones keep their defaults)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+        return yaml_load_typed(schema=EspConfig, data=text).check()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"cannot read eSP config {path}: {e}") from None
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise ConfigError(f"{path}: does not match the eSP config schema: {e}") from None
