@@ -32,11 +32,6 @@ class Place:
         point = self._placement_point(obs)
         if point is not None:
             m.place_point = point
-            cloud = scene_points_world(obs.frame)
-            m.overhang = overhang_height(cloud, point, radius=self.config.place.sweep_radius)
-            m.sweep_top = obstacle_top(cloud, obs.base[:2], point[:2],
-                                       radius=self.object_radius + 0.05,
-                                       max_height=min(m.overhang, 1.4) - 0.01)
             return self._enter(m, obs, "place_goto" if not m.approached else "place_plan")
         if m.approached:  # the re-estimate saw nothing new: keep the point found before
             return self._enter(m, obs, "place_plan", "kept the first placement point")
@@ -106,6 +101,12 @@ class Place:
         facing the point), then turn with the gripper still folded over the base."""
         dx, dy = m.place_point[:2] - obs.base[:2]
         m.goal_pose = np.array([obs.base[0], obs.base[1], wrap(math.atan2(dy, dx) + math.pi / 2)])
+        # What the object will pass over on its way in, from the latest look at it.
+        cloud = scene_points_world(obs.frame)
+        m.overhang = overhang_height(cloud, m.place_point, radius=self.config.place.sweep_radius)
+        m.sweep_top = obstacle_top(cloud, obs.base[:2], m.place_point[:2],
+                                   radius=self.object_radius + 0.05,
+                                   max_height=min(m.overhang, 1.4) - 0.01)
         result = self._solve_ik(m, obs, m.goal_pose)
         if not result.success:
             return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
