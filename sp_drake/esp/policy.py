@@ -4,7 +4,7 @@ place, driving the Stretch through its desired-state input.
 The policy sees only what the robot would: its joint state, the SP frames of its head
 camera and the maps built from them. Its memory (phase, plans, followers, trace) lives in
 the system's abstract state; the solvers (IK, MPC) are tools held by the system. Every
-failure ends the episode with a named mode and reason (see `esp.outcome`), never an
+failure ends the episode with a named mode and reason (`esp.judge` turns it into the episode's failure mode), never an
 exception: ``navigation`` (no path, stuck, goal out of reach), ``place`` (no placement
 point in view, IK unreachable, arm blocked), ``wrong_sp`` (the SP method gave nothing to go
 to), ``perception`` (a frame that cannot be used, such as NaN depth).
@@ -73,13 +73,10 @@ class EspPolicy(ExploreAndNavigate, Place, LeafSystem):
         self._dt = config.control_period
 
     # --- Drake plumbing ---------------------------------------------------------------
-    def initial_command(self, positions: dict[str, float]) -> np.ndarray:
-        """The desired state that holds the robot at its initial `positions`."""
-        return self.stretch.desired_state(positions)
-
     def set_initial_command(self, context, positions: dict[str, float]) -> None:
+        """Hold the robot at its initial `positions` until the first update."""
         context.get_mutable_discrete_state(self._command).SetFromVector(
-            self.initial_command(positions))
+            self.stretch.desired_state(positions))
 
     def _release(self, context, output: BasicVector) -> None:
         memory = context.get_abstract_state(self._memory).get_value()
@@ -147,7 +144,7 @@ class EspPolicy(ExploreAndNavigate, Place, LeafSystem):
 
 
 def _desired(stretch: Stretch, targets: dict, rates: dict) -> np.ndarray:
-    positions = stretch.positions({k: v for k, v in targets.items()})
+    positions = stretch.positions(targets)
     names = stretch.actuated_joints
     q = np.array([positions[n] for n in names])
     arm_rate = rates.get("arm", 0.0) / len(ARM_SEGMENTS)
