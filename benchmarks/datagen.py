@@ -17,7 +17,7 @@ from machine import machine_info  # noqa: E402
 
 from sp_drake.data.config import DatasetConfig  # noqa: E402
 from sp_drake.data.generate import generate_dataset  # noqa: E402
-from sp_drake.sim.cameras import CameraSpec  # noqa: E402
+from sp_drake.sim.render.cameras import CameraSpec  # noqa: E402
 
 
 def run(scenes: int, width: int, height: int, workers: int) -> dict:

@@ -20,10 +20,10 @@ from pydrake.math import RigidTransform
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
 
-from sp_drake.sim.cameras import CameraSpec, look_at  # noqa: E402
-from sp_drake.sim.free_space import free_spots  # noqa: E402
-from sp_drake.sim.labels import encode_label  # noqa: E402
-from sp_drake.sim.sampler import sample_scene  # noqa: E402
+from sp_drake.sim.render.cameras import CameraSpec, look_at  # noqa: E402
+from sp_drake.sim.scene.free_space import free_spots  # noqa: E402
+from sp_drake.sim.truth.labels import encode_label  # noqa: E402
+from sp_drake.sim.scene.sampler import sample_scene  # noqa: E402
 from sp_drake.sim.station import (StationConfig, WorldCamera, build_station,  # noqa: E402
                                   robot_start)
 

@@ -11,8 +11,8 @@ logger = logging.getLogger("sp_drake")
 
 
 def _scene_sample(args) -> int:
-    from sp_drake.sim.sampler import sample_scene
-    from sp_drake.sim.scene_spec import save_scene
+    from sp_drake.sim.scene.sampler import sample_scene
+    from sp_drake.sim.scene.scene_spec import save_scene
 
     scene = sample_scene(args.seed, args.room)
     path = save_scene(scene, args.out)
@@ -26,10 +26,10 @@ def _scene_sample(args) -> int:
 
 
 def _render(scene, out: Path, camera_arg: str | None, width: int, height: int):
-    from sp_drake.sim.cameras import CameraSpec, parse_camera_arg
-    from sp_drake.sim.render_files import category_dir_name, write_view
-    from sp_drake.sim.renderer import SceneRenderer
-    from sp_drake.sim.view_ground_truth import default_camera_pose, render_with_ground_truth
+    from sp_drake.sim.render.cameras import CameraSpec, parse_camera_arg
+    from sp_drake.sim.render.render_files import category_dir_name, write_view
+    from sp_drake.sim.render.renderer import SceneRenderer
+    from sp_drake.sim.truth.view_ground_truth import default_camera_pose, render_with_ground_truth
 
     X_WC = parse_camera_arg(camera_arg) if camera_arg else default_camera_pose(scene)
     renderer = SceneRenderer(scene, camera=CameraSpec(width=width, height=height))
@@ -47,15 +47,15 @@ def _render(scene, out: Path, camera_arg: str | None, width: int, height: int):
 
 
 def _scene_render(args) -> int:
-    from sp_drake.sim.scene_spec import load_scene
+    from sp_drake.sim.scene.scene_spec import load_scene
 
     _render(load_scene(args.scene), Path(args.out), args.camera, args.width, args.height)
     return 0
 
 
 def _demo(args) -> int:
-    from sp_drake.sim.sampler import sample_scene
-    from sp_drake.sim.scene_spec import save_scene
+    from sp_drake.sim.scene.sampler import sample_scene
+    from sp_drake.sim.scene.scene_spec import save_scene
 
     out = Path(args.out)
     scene = sample_scene(args.seed, "living_room")
@@ -78,7 +78,7 @@ def _demo(args) -> int:
 def _data_generate(args) -> int:
     from sp_drake.data.config import DatasetConfig
     from sp_drake.data.generate import count_table, generate_dataset
-    from sp_drake.sim.cameras import CameraSpec
+    from sp_drake.sim.render.cameras import CameraSpec
 
     splits = dict(zip(("train", "val", "test"), args.splits))
     config = DatasetConfig(seed=args.seed, scenes=args.scenes, splits=splits,

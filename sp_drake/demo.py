@@ -9,8 +9,8 @@ import numpy as np
 from sp_drake.files import write_png
 from sp_drake.overlay import overlay, side_by_side
 from sp_drake.perception.placer import SemanticPlacer
-from sp_drake.sim.render_files import category_dir_name
-from sp_drake.sim.view_ground_truth import ViewGroundTruth
+from sp_drake.sim.render.render_files import category_dir_name
+from sp_drake.sim.truth.view_ground_truth import ViewGroundTruth
 
 logger = logging.getLogger(__name__)
 PREFERRED = ("cushion", "book", "vase", "potted plant", "table lamp", "laptop")

@@ -2,15 +2,15 @@
 
 import pytest
 
-from sp_drake.sim.llvm_guard import load_triton_first
+from sp_drake.sim.render.llvm_guard import load_triton_first
 
 # Some tests build their own VTK render engines; triton must be loaded before any of them
-# (see sp_drake/sim/llvm_guard.py).
+# (see sp_drake/sim/render/llvm_guard.py).
 load_triton_first()
 
 from sp_drake.data.config import DatasetConfig, ViewpointConfig
 from sp_drake.data.generate import generate_dataset
-from sp_drake.sim.cameras import CameraSpec
+from sp_drake.sim.render.cameras import CameraSpec
 
 
 def tiny_config(scenes: int = 3) -> DatasetConfig:

@@ -10,7 +10,7 @@ import pytest
 
 from sp_drake.cli import main
 from sp_drake.perception.placer import SemanticPlacer
-from sp_drake.sim.scene_spec import load_scene
+from sp_drake.sim.scene.scene_spec import load_scene
 
 
 def test_scene_sample_then_render(tmp_path, capsys):

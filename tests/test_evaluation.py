@@ -13,9 +13,9 @@ from sp_drake.errors import ConfigError, ImageError
 from sp_drake.evaluation import FIGURES, evaluate
 from sp_drake.perception.methods import make_method
 from sp_drake.report import compare, write_report
-from sp_drake.sim.cameras import CameraSpec, Intrinsics
-from sp_drake.sim.ground_truth import instance_map
-from sp_drake.sim.labels import encode_label
+from sp_drake.sim.render.cameras import CameraSpec, Intrinsics
+from sp_drake.sim.truth.ground_truth import instance_map
+from sp_drake.sim.truth.labels import encode_label
 from sp_drake.vocabulary import valid_receptacles
 
 H, W = 48, 64
@@ -141,9 +141,9 @@ def test_report_files_and_comparison(tmp_path):
 
 def test_rendered_scene_end_to_end():
     """A table with a book, seen from above: a tiny generated dataset of one sample."""
-    from sp_drake.sim.renderer import SceneRenderer
-    from sp_drake.sim.scene_spec import FurnitureSpec, ObjectSpec, RoomSpec, SceneSpec
-    from sp_drake.sim.view_ground_truth import render_with_ground_truth
+    from sp_drake.sim.render.renderer import SceneRenderer
+    from sp_drake.sim.scene.scene_spec import FurnitureSpec, ObjectSpec, RoomSpec, SceneSpec
+    from sp_drake.sim.truth.view_ground_truth import render_with_ground_truth
 
     scene = SceneSpec(
         room_type="kitchen", room=RoomSpec(width=4.0, depth=4.0),

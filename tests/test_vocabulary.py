@@ -1,7 +1,7 @@
 import pytest
 
 from sp_drake.errors import CategoryError, SPError
-from sp_drake.sim.placement_rules import RULES
+from sp_drake.sim.scene.placement_rules import RULES
 from sp_drake.vocabulary import (EVALUATION_RECEPTACLES, FLOOR_OBJECTS, LLM_PRIOR_RECEPTACLES,
                                  OBJECT_CATEGORIES, canonical_receptacle,
                                  check_object_category, valid_receptacles)

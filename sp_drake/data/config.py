@@ -3,7 +3,7 @@
 from dataclasses import asdict, dataclass, field
 
 from sp_drake.errors import ConfigError
-from sp_drake.sim.cameras import CameraSpec
+from sp_drake.sim.render.cameras import CameraSpec
 
 
 @dataclass

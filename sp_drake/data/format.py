@@ -11,7 +11,7 @@ parts, rebuilt atomically when a generation run ends. Shards hold 1000 scenes ea
 
 Per sample `<id>`: `.rgb.png` (object-free RGB, the model input), `.depth.npy` (float16
 metres, inf = no return), `.labels.png` (uint16 render labels of the object-free view,
-see sp_drake.sim.labels), `.target.png`, `.receptacles.png`, `.surfaces.png` (uint16
+see sp_drake.sim.truth.labels), `.target.png`, `.receptacles.png`, `.surfaces.png` (uint16
 instance maps, 0 = background, ids = render labels).
 """
 
@@ -24,7 +24,7 @@ import numpy as np
 
 from sp_drake.errors import DatasetError
 from sp_drake.files import atomic_write_text, write_npy, write_png
-from sp_drake.sim.cameras import Intrinsics
+from sp_drake.sim.render.cameras import Intrinsics
 
 FORMAT_NAME = "sp_drake.sp_dataset"
 FORMAT_VERSION = 1

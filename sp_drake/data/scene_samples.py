@@ -12,10 +12,10 @@ from sp_drake.data.config import DatasetConfig
 from sp_drake.data.format import scene_dir, sample_files, write_part, write_sample_files
 from sp_drake.data.viewpoints import coverage, object_candidates, random_viewpoints
 from sp_drake.errors import SPError
-from sp_drake.sim.ground_truth import ground_truth
-from sp_drake.sim.renderer import SceneRenderer
-from sp_drake.sim.sampler import sample_scene
-from sp_drake.sim.scene_spec import ROOM_TYPES, save_scene
+from sp_drake.sim.truth.ground_truth import ground_truth
+from sp_drake.sim.render.renderer import SceneRenderer
+from sp_drake.sim.scene.sampler import sample_scene
+from sp_drake.sim.scene.scene_spec import ROOM_TYPES, save_scene
 from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 logger = logging.getLogger(__name__)

@@ -10,7 +10,7 @@ import numpy as np
 from sp_drake.data.format import (SUFFIX, read_info, read_manifest, read_parts, read_sample,
                                   scene_dir)
 from sp_drake.errors import DatasetError
-from sp_drake.sim.labels import category_mask
+from sp_drake.sim.truth.labels import category_mask
 from sp_drake.vocabulary import valid_receptacles
 
 

@@ -15,10 +15,10 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from sp_drake.data.config import ViewpointConfig
-from sp_drake.sim.cameras import look_at, look_from
-from sp_drake.sim.footprints import Rect, overlaps
-from sp_drake.sim.free_space import free_spots
-from sp_drake.sim.scene_spec import FLOOR, ObjectSpec, SceneSpec
+from sp_drake.sim.render.cameras import look_at, look_from
+from sp_drake.sim.scene.footprints import Rect, overlaps
+from sp_drake.sim.scene.free_space import free_spots
+from sp_drake.sim.scene.scene_spec import FLOOR, ObjectSpec, SceneSpec
 
 
 @dataclass(frozen=True)

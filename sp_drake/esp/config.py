@@ -12,7 +12,7 @@ from sp_drake.perception.semantic_map import MapConfig
 from sp_drake.planning.arm_mpc import MPCConfig
 from sp_drake.planning.base_controller import FollowerConfig
 from sp_drake.planning.base_planner import PlannerConfig
-from sp_drake.sim.cameras import CameraSpec
+from sp_drake.sim.render.cameras import CameraSpec
 
 
 @dataclass

@@ -21,12 +21,12 @@ from sp_drake.esp.policy_memory import CARRY_POSE
 from sp_drake.perception.grid import GridSpec
 from sp_drake.perception.mapping_system import SPMapping
 from sp_drake.perception.sp_system import SPPerception
-from sp_drake.sim.cameras import Intrinsics, camera_info
-from sp_drake.sim.carried_object import CarriedObjectSpec
-from sp_drake.sim.labels import encode_label
-from sp_drake.sim.scene_spec import SceneSpec
+from sp_drake.sim.render.cameras import Intrinsics, camera_info
+from sp_drake.sim.robot.carried_object import CarriedObjectSpec
+from sp_drake.sim.truth.labels import encode_label
+from sp_drake.sim.scene.scene_spec import SceneSpec
 from sp_drake.sim.station import Station, StationConfig, build_station
-from sp_drake.sim.stretch import ARM_SEGMENTS, ROBOT_LABEL, StretchConfig
+from sp_drake.sim.robot.stretch import ARM_SEGMENTS, ROBOT_LABEL, StretchConfig
 
 _STATION_OUTPUTS = ("stretch.state", "plant.state", "body_poses", "query_object",
                     "contact_results", "head_camera.rgb_image", "head_camera.depth_image",

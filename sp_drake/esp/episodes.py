@@ -21,10 +21,10 @@ from sp_drake.data.scene_samples import scene_seed, split_of
 from sp_drake.errors import ConfigError
 from sp_drake.files import atomic_write_text
 from sp_drake.perception.surface_oracle import placeable_kinds
-from sp_drake.sim.carried_object import CarriedObjectSpec
-from sp_drake.sim.free_space import free_spots
-from sp_drake.sim.sampler import ROOM_TYPES, sample_scene
-from sp_drake.sim.scene_spec import SceneSpec, load_scene
+from sp_drake.sim.robot.carried_object import CarriedObjectSpec
+from sp_drake.sim.scene.free_space import free_spots
+from sp_drake.sim.scene.sampler import ROOM_TYPES, sample_scene
+from sp_drake.sim.scene.scene_spec import SceneSpec, load_scene
 from sp_drake.vocabulary import FLOOR_OBJECTS, OBJECT_CATEGORIES, check_object_category
 
 ESP_CATEGORIES = tuple(c for c in OBJECT_CATEGORIES if c not in FLOOR_OBJECTS)

@@ -16,9 +16,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sp_drake.perception.surface_oracle import placeable_kinds
-from sp_drake.sim.footprints import Rect, inside
-from sp_drake.sim.furniture import build_receptacle
-from sp_drake.sim.scene_spec import FLOOR, SceneSpec
+from sp_drake.sim.scene.footprints import Rect, inside
+from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.scene_spec import FLOOR, SceneSpec
 
 FAILURE_MODES = ("navigation", "place", "wrong_sp", "timeout", "perception")
 REST_SPEED = 0.02  # m/s: slower counts as at rest

@@ -10,7 +10,7 @@ from scipy.spatial import cKDTree
 
 from sp_drake.perception.grid import GridSpec
 from sp_drake.perception.sp_system import SPFrame
-from sp_drake.sim.ground_truth import backproject
+from sp_drake.sim.truth.ground_truth import backproject
 
 
 def base_from_world(points_W: np.ndarray, base_pose) -> np.ndarray:

@@ -28,7 +28,7 @@ from sp_drake.perception.sp_system import SPFrame
 from sp_drake.planning.arm_ik import GRIPPER_LEVEL, ArmIK
 from sp_drake.planning.arm_mpc import ArmMPC
 from sp_drake.planning.base_controller import wrap
-from sp_drake.sim.stretch import ARM_SEGMENTS, Stretch
+from sp_drake.sim.robot.stretch import ARM_SEGMENTS, Stretch
 from sp_drake.vocabulary import FLOOR_OBJECTS
 
 logger = logging.getLogger(__name__)

@@ -15,7 +15,7 @@ import numpy as np
 
 from sp_drake.errors import ConfigError
 from sp_drake.perception.sp_method import context_map, image_seed
-from sp_drake.sim.labels import decode_label
+from sp_drake.sim.truth.labels import decode_label
 
 
 class Detection(NamedTuple):

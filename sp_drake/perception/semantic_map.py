@@ -15,8 +15,8 @@ from scipy import ndimage
 
 from sp_drake.errors import ConfigError, ImageError
 from sp_drake.perception.grid import GridSpec
-from sp_drake.sim.cameras import Intrinsics
-from sp_drake.sim.ground_truth import backproject, check_depth
+from sp_drake.sim.render.cameras import Intrinsics
+from sp_drake.sim.truth.ground_truth import backproject, check_depth
 
 _EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 

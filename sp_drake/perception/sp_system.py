@@ -18,8 +18,8 @@ from pydrake.systems.framework import LeafSystem
 from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I, ImageRgba8U
 
 from sp_drake.errors import SPError
-from sp_drake.sim.cameras import Intrinsics
-from sp_drake.sim.renderer import clean_depth
+from sp_drake.sim.render.cameras import Intrinsics
+from sp_drake.sim.render.renderer import clean_depth
 
 
 @dataclass

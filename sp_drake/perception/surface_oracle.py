@@ -9,7 +9,7 @@ the embodied task the oracle is the evaluation table itself made visible.
 import numpy as np
 
 from sp_drake.perception.sp_method import check_inputs, context_map
-from sp_drake.sim.ground_truth import backproject, instance_map, surface_normals, upward_mask
+from sp_drake.sim.truth.ground_truth import backproject, instance_map, surface_normals, upward_mask
 from sp_drake.vocabulary import FLOOR_OBJECTS, valid_receptacles
 
 

@@ -17,8 +17,8 @@ import numpy as np
 import pinocchio as pin
 
 from sp_drake.errors import ConfigError
-from sp_drake.sim.stretch import ARM_SEGMENTS, GRASP_FRAME
-from sp_drake.sim.stretch_meshes import stretch_urdf
+from sp_drake.sim.robot.stretch import ARM_SEGMENTS, GRASP_FRAME
+from sp_drake.sim.robot.stretch_meshes import stretch_urdf
 
 # The IK's joints, in the order of its internal vector. "arm" is the total extension.
 JOINTS = ("joint_lift", "arm", "joint_wrist_yaw", "joint_wrist_pitch", "joint_wrist_roll")

@@ -20,13 +20,13 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import RgbdSensor
 
 from sp_drake.errors import ConfigError
-from sp_drake.sim.cameras import CameraSpec, look_from, render_cameras
-from sp_drake.sim.carried_object import CarriedObject, CarriedObjectSpec, add_carried_object
-from sp_drake.sim.free_space import free_spots
-from sp_drake.sim.llvm_guard import load_triton_first
-from sp_drake.sim.scene_builder import SceneHandles, add_scene
-from sp_drake.sim.scene_spec import SceneSpec
-from sp_drake.sim.stretch import (HEAD_CAMERA, Stretch, StretchConfig, add_stretch,
+from sp_drake.sim.render.cameras import CameraSpec, look_from, render_cameras
+from sp_drake.sim.robot.carried_object import CarriedObject, CarriedObjectSpec, add_carried_object
+from sp_drake.sim.scene.free_space import free_spots
+from sp_drake.sim.render.llvm_guard import load_triton_first
+from sp_drake.sim.scene.scene_builder import SceneHandles, add_scene
+from sp_drake.sim.scene.scene_spec import SceneSpec
+from sp_drake.sim.robot.stretch import (HEAD_CAMERA, Stretch, StretchConfig, add_stretch,
                                   head_camera_mount)
 
 RENDERER = "vtk"

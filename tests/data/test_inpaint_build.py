@@ -15,7 +15,7 @@ from sp_drake.data.inpaint.config import InpaintConfig
 from sp_drake.data.validate import validate_dataset
 from sp_drake.errors import ConfigError, DatasetError
 from sp_drake.files import write_png
-from sp_drake.sim.labels import decode_label
+from sp_drake.sim.truth.labels import decode_label
 from tests.data.test_inpaint_stages import textured
 
 

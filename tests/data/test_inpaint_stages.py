@@ -14,7 +14,7 @@ from sp_drake.data.inpaint.inpainters import dilate, make_inpainter, too_large
 from sp_drake.data.inpaint.pipeline import eligible_targets, sample_distractors, sample_targets
 from sp_drake.data.inpaint.sources import SourceImage
 from sp_drake.errors import CheckpointError, ConfigError, DatasetError
-from sp_drake.sim.labels import decode_label
+from sp_drake.sim.truth.labels import decode_label
 from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES
 
 

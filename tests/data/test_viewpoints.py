@@ -5,8 +5,8 @@ import numpy as np
 from sp_drake.data.config import ViewpointConfig
 from sp_drake.data.viewpoints import (camera_position_ok, centroid, coverage, object_candidates,
                                       random_viewpoints)
-from sp_drake.sim.free_space import free_spots
-from sp_drake.sim.sampler import sample_scene
+from sp_drake.sim.scene.free_space import free_spots
+from sp_drake.sim.scene.sampler import sample_scene
 
 SCENE = sample_scene(7, "living_room")
 CONFIG = ViewpointConfig()

@@ -8,7 +8,7 @@ from sp_drake.esp.batch import make_esp_method, result_path, run_and_write
 from sp_drake.esp.config import EspConfig
 from sp_drake.esp.episodes import Episode
 from sp_drake.esp.summary import write_summary
-from sp_drake.sim.scene_spec import FurnitureSpec, ObjectSpec, RoomSpec, SceneSpec, save_scene
+from sp_drake.sim.scene.scene_spec import FurnitureSpec, ObjectSpec, RoomSpec, SceneSpec, save_scene
 
 
 @pytest.fixture(scope="module")

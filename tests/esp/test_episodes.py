@@ -7,7 +7,7 @@ from sp_drake.data.scene_samples import split_of
 from sp_drake.errors import CategoryError, ConfigError
 from sp_drake.esp.episodes import (ESP_CATEGORIES, episode_scene, load_episodes,
                                    make_episodes, save_episodes)
-from sp_drake.sim.footprints import Rect, overlaps
+from sp_drake.sim.scene.footprints import Rect, overlaps
 
 
 @pytest.fixture(scope="module")

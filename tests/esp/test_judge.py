@@ -5,8 +5,8 @@ import math
 import pytest
 
 from sp_drake.esp.judge import Placement, classify, is_success, surface_at
-from sp_drake.sim.furniture import build_receptacle
-from sp_drake.sim.sampler import sample_scene
+from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.sampler import sample_scene
 
 
 @pytest.fixture(scope="module")

@@ -12,10 +12,10 @@ from sp_drake.esp.diagram import start_positions
 from sp_drake.esp.policy import EspPolicy
 from sp_drake.perception.semantic_map import SemanticMap
 from sp_drake.perception.sp_system import SPFrame
-from sp_drake.sim.carried_object import CarriedObjectSpec
-from sp_drake.sim.sampler import sample_scene
+from sp_drake.sim.robot.carried_object import CarriedObjectSpec
+from sp_drake.sim.scene.sampler import sample_scene
 from sp_drake.sim.station import StationConfig, build_station
-from sp_drake.sim.stretch import StretchConfig
+from sp_drake.sim.robot.stretch import StretchConfig
 
 START = (2.0, 1.5, 0.3)
 

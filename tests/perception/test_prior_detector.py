@@ -8,7 +8,7 @@ from sp_drake.perception.detector import (Detection, DetectorRealism, Segmentati
                                           realism_preset)
 from sp_drake.perception.methods import make_method
 from sp_drake.perception.prior_detector import PriorDetectorMethod, prior_receptacles
-from sp_drake.sim.labels import encode_label
+from sp_drake.sim.truth.labels import encode_label
 
 H, W = 50, 64
 TABLE, BED, DESK, COUCH = (encode_label(k, 1) for k in ("table", "bed", "desk", "couch"))

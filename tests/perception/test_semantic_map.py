@@ -9,7 +9,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from sp_drake.errors import ConfigError, ImageError
 from sp_drake.perception.grid import GridSpec
 from sp_drake.perception.semantic_map import MapConfig, SemanticMap
-from sp_drake.sim.cameras import Intrinsics, look_from
+from sp_drake.sim.render.cameras import Intrinsics, look_from
 
 # The optical axis passes exactly through pixel (160, 120); stride 2 keeps that pixel.
 K = Intrinsics(width=320, height=240, fx=200.0, fy=200.0, cx=160.0, cy=120.0)

@@ -11,10 +11,10 @@ from sp_drake.perception.mapping_system import SPMapping
 from sp_drake.perception.semantic_map import MapConfig
 from sp_drake.perception.sp_system import SPFrame, SPPerception
 from sp_drake.perception.surface_oracle import SurfaceOracle
-from sp_drake.sim.cameras import CameraSpec, look_at
-from sp_drake.sim.labels import encode_label
-from sp_drake.sim.renderer import SceneRenderer
-from sp_drake.sim.scene_spec import FurnitureSpec, RoomSpec, SceneSpec
+from sp_drake.sim.render.cameras import CameraSpec, look_at
+from sp_drake.sim.truth.labels import encode_label
+from sp_drake.sim.render.renderer import SceneRenderer
+from sp_drake.sim.scene.scene_spec import FurnitureSpec, RoomSpec, SceneSpec
 
 W, H = 96, 72
 TABLE_HEIGHT = 0.75

@@ -8,7 +8,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from sp_drake.errors import ConfigError
 from sp_drake.planning.arm_ik import APPROACH_AXIS, GRIPPER_DOWN, JOINTS, ArmIK, IKConfig
-from sp_drake.sim.stretch import add_stretch
+from sp_drake.sim.robot.stretch import add_stretch
 
 
 @pytest.fixture(scope="module")

@@ -6,8 +6,8 @@ from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from sp_drake.sim.sampler import sample_scene
-from sp_drake.sim.scene_builder import add_scene
+from sp_drake.sim.scene.sampler import sample_scene
+from sp_drake.sim.scene.scene_builder import add_scene
 
 
 def _settle(scene, seconds: float):

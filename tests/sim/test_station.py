@@ -7,12 +7,12 @@ import pytest
 from pydrake.geometry import StartMeshcat
 from pydrake.systems.analysis import Simulator
 
-from sp_drake.sim.cameras import CameraSpec
-from sp_drake.sim.free_space import free_spots
-from sp_drake.sim.labels import decode_label, encode_label
-from sp_drake.sim.sampler import sample_scene
+from sp_drake.sim.render.cameras import CameraSpec
+from sp_drake.sim.scene.free_space import free_spots
+from sp_drake.sim.truth.labels import decode_label, encode_label
+from sp_drake.sim.scene.sampler import sample_scene
 from sp_drake.sim.station import StationConfig, WorldCamera, build_station
-from sp_drake.sim.stretch import StretchConfig
+from sp_drake.sim.robot.stretch import StretchConfig
 
 SCENE = sample_scene(7, "living_room")
 SPOTS = free_spots(SCENE, clearance=0.5)

@@ -21,7 +21,7 @@ from pycocotools import mask as rle_codec
 
 from sp_drake.data.inpaint.categories import map_name
 from sp_drake.errors import DatasetError
-from sp_drake.sim.labels import decode_label, encode_label
+from sp_drake.sim.truth.labels import decode_label, encode_label
 from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 log = logging.getLogger(__name__)

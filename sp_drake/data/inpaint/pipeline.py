@@ -23,7 +23,7 @@ from sp_drake.data.inpaint.filter import AppearanceMatcher, check_removal, remai
 from sp_drake.data.inpaint.inpainters import Inpainter, dilate, too_large
 from sp_drake.data.inpaint.sources import LoadedImage, SourceImage, key_seed
 from sp_drake.errors import SPError
-from sp_drake.sim.ground_truth import ground_truth
+from sp_drake.sim.truth.ground_truth import ground_truth
 from sp_drake.vocabulary import OBJECT_CATEGORIES, valid_receptacles
 
 log = logging.getLogger(__name__)

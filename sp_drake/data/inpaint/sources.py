@@ -12,7 +12,7 @@ import numpy as np
 from sp_drake.data.format import read_info, read_manifest, scene_dir
 from sp_drake.errors import DatasetError
 from sp_drake.image_io import read_rgb
-from sp_drake.sim.cameras import CameraSpec, Intrinsics
+from sp_drake.sim.render.cameras import CameraSpec, Intrinsics
 
 PHOTO_SUFFIXES = (".jpg", ".jpeg", ".png", ".bmp", ".webp", ".tif", ".tiff")
 PHOTO_FOV_Y_DEG = 58.0  # unknown camera: the same assumption as COCO import
@@ -101,8 +101,8 @@ class SimLoader:
     """Re-renders views of one scene of a generated dataset (one renderer per scene)."""
 
     def __init__(self, root, scene_id: int):
-        from sp_drake.sim.renderer import SceneRenderer
-        from sp_drake.sim.scene_spec import load_scene
+        from sp_drake.sim.render.renderer import SceneRenderer
+        from sp_drake.sim.scene.scene_spec import load_scene
 
         self.renderer = SceneRenderer(load_scene(scene_dir(root, scene_id) / "scene.yaml"),
                                       camera=sim_camera(root))

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from sp_drake.errors import CategoryError, ImageError
-from sp_drake.sim.cameras import CameraSpec, Intrinsics, camera_info, look_from
-from sp_drake.sim.ground_truth import (backproject, ground_truth, receptacle_surface_regions,
+from sp_drake.sim.render.cameras import CameraSpec, Intrinsics, camera_info, look_from
+from sp_drake.sim.truth.ground_truth import (backproject, ground_truth, receptacle_surface_regions,
                                        surface_normals, upward_mask)
-from sp_drake.sim.labels import encode_label
+from sp_drake.sim.truth.labels import encode_label
 
 K = Intrinsics.from_camera_info(camera_info(CameraSpec(width=64, height=48, fov_y_deg=60)))
 X_WC = look_from(0.0, 0.0, 1.5, 0.0, -30.0)

@@ -7,10 +7,10 @@ import pytest
 from pydrake.systems.analysis import Simulator
 
 from sp_drake.errors import ConfigError
-from sp_drake.sim.carried_object import CarriedObjectSpec
-from sp_drake.sim.sampler import sample_scene
+from sp_drake.sim.robot.carried_object import CarriedObjectSpec
+from sp_drake.sim.scene.sampler import sample_scene
 from sp_drake.sim.station import StationConfig, build_station
-from sp_drake.sim.stretch import StretchConfig
+from sp_drake.sim.robot.stretch import StretchConfig
 
 CARRY = {"joint_lift": 0.85, "joint_wrist_yaw": np.pi, "joint_wrist_pitch": 0.0}
 

@@ -37,9 +37,9 @@ from pydrake.multibody.tree import (
 )
 
 from sp_drake.errors import ConfigError
-from sp_drake.sim.cameras import CameraSpec
-from sp_drake.sim.labels import encode_label
-from sp_drake.sim.stretch_meshes import FINGER_JOINTS, stretch_urdf
+from sp_drake.sim.render.cameras import CameraSpec
+from sp_drake.sim.truth.labels import encode_label
+from sp_drake.sim.robot.stretch_meshes import FINGER_JOINTS, stretch_urdf
 
 BASE_JOINTS = ("joint_base_x", "joint_base_y", "joint_base_theta")
 ARM_SEGMENTS = ("joint_arm_l3", "joint_arm_l2", "joint_arm_l1", "joint_arm_l0")

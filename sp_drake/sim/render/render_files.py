@@ -14,8 +14,8 @@ import numpy as np
 
 from sp_drake.files import atomic_write_text, write_npy, write_png
 from sp_drake.overlay import overlay, side_by_side
-from sp_drake.sim.labels import decode_label
-from sp_drake.sim.view_ground_truth import ViewGroundTruth
+from sp_drake.sim.truth.labels import decode_label
+from sp_drake.sim.truth.view_ground_truth import ViewGroundTruth
 
 
 def category_dir_name(category: str) -> str:

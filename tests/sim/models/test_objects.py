@@ -9,9 +9,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from sp_drake.errors import CategoryError, SceneError, SPError
-from sp_drake.sim.labels import encode_label
-from sp_drake.sim.objects import OBJECT_PALETTES, OBJECT_SIZE_RANGES, build_object
-from sp_drake.sim.parts import Model, Part, add_model_body, add_parts, spatial_inertia
+from sp_drake.sim.truth.labels import encode_label
+from sp_drake.sim.models.objects import OBJECT_PALETTES, OBJECT_SIZE_RANGES, build_object
+from sp_drake.sim.models.parts import Model, Part, add_model_body, add_parts, spatial_inertia
 from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 FRACTIONS = (0.0, 0.5, 1.0)

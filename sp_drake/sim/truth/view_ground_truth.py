@@ -10,11 +10,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform
 
-from sp_drake.sim.cameras import look_at
-from sp_drake.sim.free_space import free_spots
-from sp_drake.sim.ground_truth import GroundTruth, ground_truth
-from sp_drake.sim.renderer import Frame, SceneRenderer
-from sp_drake.sim.scene_spec import SceneSpec
+from sp_drake.sim.render.cameras import look_at
+from sp_drake.sim.scene.free_space import free_spots
+from sp_drake.sim.truth.ground_truth import GroundTruth, ground_truth
+from sp_drake.sim.render.renderer import Frame, SceneRenderer
+from sp_drake.sim.scene.scene_spec import SceneSpec
 
 HEAD_HEIGHT = 1.29  # Stretch head camera above the floor at lift-independent head pose (m)
 

@@ -8,7 +8,7 @@ lies on the top face of one part, at that face's height.
 """
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.parts import (
+from sp_drake.sim.models.parts import (
     Model,
     Part,
     Surface,

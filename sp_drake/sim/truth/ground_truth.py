@@ -16,8 +16,8 @@ import numpy as np
 from pydrake.math import RigidTransform
 
 from sp_drake.errors import ImageError
-from sp_drake.sim.cameras import Intrinsics
-from sp_drake.sim.labels import category_mask
+from sp_drake.sim.render.cameras import Intrinsics
+from sp_drake.sim.truth.labels import category_mask
 from sp_drake.vocabulary import check_object_category, valid_receptacles
 
 UPWARD_TILT_DEG = 25.0

@@ -9,12 +9,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from sp_drake.sim.furniture import build_receptacle
-from sp_drake.sim.labels import LabelInfo, decode_label, encode_label
-from sp_drake.sim.objects import build_object
-from sp_drake.sim.parts import Part, add_parts, rgba_tuple, spatial_inertia
-from sp_drake.sim.scene_checks import check_scene_geometry
-from sp_drake.sim.scene_spec import SceneSpec, validate_scene
+from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.truth.labels import LabelInfo, decode_label, encode_label
+from sp_drake.sim.models.objects import build_object
+from sp_drake.sim.models.parts import Part, add_parts, rgba_tuple, spatial_inertia
+from sp_drake.sim.scene.scene_checks import check_scene_geometry
+from sp_drake.sim.scene.scene_spec import SceneSpec, validate_scene
 
 FLOOR_THICKNESS = 0.1
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from sp_drake.errors import SPError
-from sp_drake.sim.footprints import Rect, inside, overlaps
-from sp_drake.sim.furniture import build_receptacle
-from sp_drake.sim.sampler import populate, sample_scene
-from sp_drake.sim.scene_spec import FLOOR, FurnitureSpec, SceneSpec, scene_to_yaml
+from sp_drake.sim.scene.footprints import Rect, inside, overlaps
+from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.sampler import populate, sample_scene
+from sp_drake.sim.scene.scene_spec import FLOOR, FurnitureSpec, SceneSpec, scene_to_yaml
 from sp_drake.vocabulary import valid_receptacles
 
 SEEDS = [(seed, room) for room in ("living_room", "bedroom", "kitchen", "office")

@@ -12,11 +12,11 @@ from pydrake.geometry import CollisionFilterDeclaration
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 
-from sp_drake.sim.labels import encode_label
-from sp_drake.sim.objects import build_object
-from sp_drake.sim.parts import add_parts, spatial_inertia
-from sp_drake.sim.scene_spec import ObjectSpec
-from sp_drake.sim.stretch import Stretch
+from sp_drake.sim.truth.labels import encode_label
+from sp_drake.sim.models.objects import build_object
+from sp_drake.sim.models.parts import add_parts, spatial_inertia
+from sp_drake.sim.scene.scene_spec import ObjectSpec
+from sp_drake.sim.robot.stretch import Stretch
 from sp_drake.vocabulary import check_object_category
 
 CARRIED_NAME = "carried_object"

@@ -1,6 +1,6 @@
 import math
 
-from sp_drake.sim.footprints import Rect, extent_after_yaw, inside, overlaps, to_world
+from sp_drake.sim.scene.footprints import Rect, extent_after_yaw, inside, overlaps, to_world
 
 
 def test_overlap_and_margin():

@@ -13,13 +13,13 @@ import math
 import numpy as np
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.footprints import Rect, extent_after_yaw, inside, overlaps, to_world
-from sp_drake.sim.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES, build_receptacle
-from sp_drake.sim.objects import OBJECT_PALETTES, OBJECT_SIZE_RANGES
-from sp_drake.sim.parts import Surface
-from sp_drake.sim.placement_rules import RULES, TRASH_CAN_NEIGHBOURS, PlacementRule
-from sp_drake.sim.room_layouts import ROOM_LAYOUTS, FurnitureSlot
-from sp_drake.sim.scene_spec import (FLOOR, ROOM_TYPES, FurnitureSpec, ObjectSpec, RoomSpec,
+from sp_drake.sim.scene.footprints import Rect, extent_after_yaw, inside, overlaps, to_world
+from sp_drake.sim.models.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES, build_receptacle
+from sp_drake.sim.models.objects import OBJECT_PALETTES, OBJECT_SIZE_RANGES
+from sp_drake.sim.models.parts import Surface
+from sp_drake.sim.scene.placement_rules import RULES, TRASH_CAN_NEIGHBOURS, PlacementRule
+from sp_drake.sim.scene.room_layouts import ROOM_LAYOUTS, FurnitureSlot
+from sp_drake.sim.scene.scene_spec import (FLOOR, ROOM_TYPES, FurnitureSpec, ObjectSpec, RoomSpec,
                                      SceneSpec, validate_scene)
 from sp_drake.vocabulary import FLOOR_OBJECTS, check_object_category, valid_receptacles
 

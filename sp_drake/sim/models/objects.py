@@ -11,7 +11,7 @@ from dataclasses import replace
 import numpy as np
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.parts import (
+from sp_drake.sim.models.parts import (
     Model,
     Part,
     box_between,

@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
-from sp_drake.sim.cameras import CameraSpec
-from sp_drake.sim.labels import encode_label
-from sp_drake.sim.renderer import SceneRenderer
-from sp_drake.sim.scene_spec import FurnitureSpec, ObjectSpec, RoomSpec, SceneSpec
-from sp_drake.sim.view_ground_truth import render_with_ground_truth
+from sp_drake.sim.render.cameras import CameraSpec
+from sp_drake.sim.truth.labels import encode_label
+from sp_drake.sim.render.renderer import SceneRenderer
+from sp_drake.sim.scene.scene_spec import FurnitureSpec, ObjectSpec, RoomSpec, SceneSpec
+from sp_drake.sim.truth.view_ground_truth import render_with_ground_truth
 
 W, D, H = 1.2, 0.8, 0.75  # table
 CAMERA_Z = 2.5

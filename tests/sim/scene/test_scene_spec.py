@@ -1,7 +1,7 @@
 import pytest
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.scene_spec import (FurnitureSpec, ObjectSpec, SceneSpec, load_scene, validate_scene,
+from sp_drake.sim.scene.scene_spec import (FurnitureSpec, ObjectSpec, SceneSpec, load_scene, validate_scene,
                                      save_scene, scene_from_yaml, scene_to_yaml)
 
 
@@ -53,7 +53,7 @@ def test_missing_file_and_failed_save_keep_existing(tmp_path):
 
 
 def _sampled():
-    from sp_drake.sim.sampler import sample_scene
+    from sp_drake.sim.scene.sampler import sample_scene
 
     return sample_scene(2, "living_room")
 
@@ -66,7 +66,7 @@ def _sampled():
     (lambda s: s.objects[0].xyz.__setitem__(0, s.objects[0].xyz[0] + 3.0), "hangs off|outside"),
 ])
 def test_impossible_scenes_are_rejected_when_built(edit, message):
-    from sp_drake.sim.scene_checks import check_scene_geometry
+    from sp_drake.sim.scene.scene_checks import check_scene_geometry
 
     scene = _sampled()
     check_scene_geometry(scene)

@@ -4,10 +4,10 @@ import subprocess
 import sys
 
 SCRIPT = """
-from sp_drake.sim.renderer import SceneRenderer
-from sp_drake.sim.sampler import sample_scene
-from sp_drake.sim.cameras import CameraSpec
-from sp_drake.sim.view_ground_truth import default_camera_pose
+from sp_drake.sim.render.renderer import SceneRenderer
+from sp_drake.sim.scene.sampler import sample_scene
+from sp_drake.sim.render.cameras import CameraSpec
+from sp_drake.sim.truth.view_ground_truth import default_camera_pose
 scene = sample_scene(7, "living_room")
 r = SceneRenderer(scene, camera=CameraSpec(width=32, height=24))
 r.render(default_camera_pose(scene))

@@ -19,12 +19,12 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
 from sp_drake.errors import CategoryError, SceneError, SPError
-from sp_drake.sim.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES, build_receptacle
-from sp_drake.sim.labels import encode_label
-from sp_drake.sim.objects import OBJECT_SIZE_RANGES, build_object
-from sp_drake.sim.parts import add_model_body, spatial_inertia
+from sp_drake.sim.models.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES, build_receptacle
+from sp_drake.sim.truth.labels import encode_label
+from sp_drake.sim.models.objects import OBJECT_SIZE_RANGES, build_object
+from sp_drake.sim.models.parts import add_model_body, spatial_inertia
 from sp_drake.vocabulary import RECEPTACLE_CATEGORIES
-from tests.sim.test_objects import FRACTIONS, size_at
+from tests.sim.models.test_objects import FRACTIONS, size_at
 
 SURFACE_NAMES = {"couch": ["seat"], "armchair": ["seat"], "bed": ["mattress"]}
 

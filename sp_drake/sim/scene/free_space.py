@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from sp_drake.sim.footprints import Rect, overlaps
-from sp_drake.sim.scene_spec import SceneSpec
+from sp_drake.sim.scene.footprints import Rect, overlaps
+from sp_drake.sim.scene.scene_spec import SceneSpec
 
 
 def free_spots(scene: SceneSpec, *, clearance: float = 0.35, step: float = 0.2,

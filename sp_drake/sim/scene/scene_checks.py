@@ -9,9 +9,9 @@ two objects in one another.
 import math
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.footprints import Rect, inside, overlaps
-from sp_drake.sim.furniture import build_receptacle
-from sp_drake.sim.scene_spec import FLOOR, SceneSpec
+from sp_drake.sim.scene.footprints import Rect, inside, overlaps
+from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.scene_spec import FLOOR, SceneSpec
 
 HEIGHT_TOLERANCE = 0.01  # m an object may float above / sink into its surface
 EDGE_TOLERANCE = 0.02  # m an object's footprint may overhang its surface

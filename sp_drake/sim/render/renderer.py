@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import RigidTransform
 
-from sp_drake.sim.cameras import CameraSpec, Intrinsics, camera_info
-from sp_drake.sim.scene_spec import SceneSpec
+from sp_drake.sim.render.cameras import CameraSpec, Intrinsics, camera_info
+from sp_drake.sim.scene.scene_spec import SceneSpec
 from sp_drake.sim.station import StationConfig, WorldCamera, build_station
 
 CAMERA = "render_camera"

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.labels import category_mask, decode_label, encode_label
+from sp_drake.sim.truth.labels import category_mask, decode_label, encode_label
 from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES
 
 

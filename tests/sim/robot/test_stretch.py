@@ -29,8 +29,8 @@ from pydrake.systems.primitives import ConstantVectorSource
 from pydrake.systems.sensors import RgbdSensor
 
 from sp_drake.errors import ConfigError
-from sp_drake.sim.cameras import camera_info, render_cameras
-from sp_drake.sim.stretch import (
+from sp_drake.sim.render.cameras import camera_info, render_cameras
+from sp_drake.sim.robot.stretch import (
     ACTUATED_JOINTS,
     ARM_SEGMENTS,
     ROBOT_LABEL,
@@ -39,7 +39,7 @@ from sp_drake.sim.stretch import (
     head_camera_mount,
     HEAD_CAMERA,
 )
-from sp_drake.sim.stretch_meshes import BASE_CLEARANCE, FINGER_JOINTS, stretch_urdf
+from sp_drake.sim.robot.stretch_meshes import BASE_CLEARANCE, FINGER_JOINTS, stretch_urdf
 
 TIME_STEP = 0.005
 # Marker boxes 2 m ahead of the robot (world +x), for the upright-image check.
@@ -273,7 +273,7 @@ def test_config_loads_from_yaml_and_bad_config_raises():
 
 _BUILD = (
     "import logging; logging.basicConfig(level=logging.INFO);"
-    "from sp_drake.sim.stretch_meshes import stretch_urdf; print(stretch_urdf())"
+    "from sp_drake.sim.robot.stretch_meshes import stretch_urdf; print(stretch_urdf())"
 )
 
 
