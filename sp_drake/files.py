@@ -2,6 +2,7 @@
 
 import io
 import os
+import pathlib
 import tempfile
 from pathlib import Path
 
@@ -12,6 +13,16 @@ from sp_drake.errors import ImageError
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
+
+
+def cache_root() -> pathlib.Path:
+    """The per-user cache folder of the project (not created): ``$SP_DRAKE_CACHE``, else
+    ``$XDG_CACHE_HOME/sp_drake``, else ``~/.cache/sp_drake``."""
+    if os.environ.get("SP_DRAKE_CACHE"):
+        return pathlib.Path(os.environ["SP_DRAKE_CACHE"]).expanduser()
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    base = pathlib.Path(xdg).expanduser() if xdg else pathlib.Path.home() / ".cache"
+    return base / "sp_drake"
 
 
 def atomic_write_bytes(path, data: bytes) -> Path:

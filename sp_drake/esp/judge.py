@@ -17,7 +17,7 @@ import numpy as np
 
 from sp_drake.perception.surface_oracle import placeable_kinds
 from sp_drake.sim.scene.footprints import Rect, inside
-from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.spec_models import receptacle_model
 from sp_drake.sim.scene.scene_spec import FLOOR, SceneSpec
 
 FAILURE_MODES = ("navigation", "place", "wrong_sp", "timeout", "perception")
@@ -107,7 +107,7 @@ def surface_at(scene: SceneSpec, point) -> str | None:
     x, y, z = (float(v) for v in point)
     best = None
     for f in scene.furniture:
-        model = build_receptacle(f.kind, tuple(f.size), tuple(f.color), tuple(f.accent))
+        model = receptacle_model(f)
         c, s = math.cos(f.yaw), math.sin(f.yaw)
         u, v = c * (x - f.xy[0]) + s * (y - f.xy[1]), -s * (x - f.xy[0]) + c * (y - f.xy[1])
         for surface in model.surfaces:

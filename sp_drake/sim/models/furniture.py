@@ -8,6 +8,7 @@ lies on the top face of one part, at that face's height.
 """
 
 from sp_drake.errors import SceneError
+from sp_drake.sim.models.materials import FLAT
 from sp_drake.sim.models.parts import (
     Model,
     Part,
@@ -83,7 +84,8 @@ _METAL = rgba_tuple((0.70, 0.70, 0.72))
 KNOB_DEPTH = 0.02  # handles stand this far in front of the drawer fronts
 
 
-def build_receptacle(kind: str, size, color, accent) -> Model:
+def build_receptacle(kind: str, size, color, accent, *, variant: str = "",
+                     material: str = FLAT, accent_material: str = FLAT) -> Model:
     """A receptacle of `kind` (a vocabulary name or synonym) with overall `size`
     (width, depth, height) in metres, main `color` and `accent` colour (RGB in [0, 1])."""
     kind = canonical_receptacle(kind)

@@ -11,6 +11,7 @@ from dataclasses import replace
 import numpy as np
 
 from sp_drake.errors import SceneError
+from sp_drake.sim.models.materials import FLAT
 from sp_drake.sim.models.parts import (
     Model,
     Part,
@@ -102,7 +103,8 @@ LEAF_DENSITY = 0.1  # foliage relative to a pot full of soil
 _SOIL = rgba_tuple((0.25, 0.17, 0.10))
 
 
-def build_object(category: str, size, color, accent) -> Model:
+def build_object(category: str, size, color, accent, *, variant: str = "",
+                 material: str = FLAT, accent_material: str = FLAT) -> Model:
     """An object of `category` filling the box `size` = (sx, sy, sz) metres as it rests,
     coloured `color` with `accent` details (RGB in [0, 1])."""
     category = check_object_category(category)

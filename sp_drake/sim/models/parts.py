@@ -33,6 +33,7 @@ from pydrake.multibody.plant import CoulombFriction
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
 from sp_drake.errors import SceneError
+from sp_drake.sim.models.materials import FLAT
 
 SHAPES = ("box", "cylinder", "sphere", "ellipsoid")
 
@@ -41,6 +42,7 @@ SHAPES = ("box", "cylinder", "sphere", "ellipsoid")
 class Part:
     """One primitive. `size`: box (x, y, z); cylinder (radius, length along z);
     sphere (radius,); ellipsoid (a, b, c). `xyz`/`rpy` place it in the model frame.
+    `rgba` is the base colour of its `material` (a name of `materials.MATERIALS`).
     `density` is relative to the model's other parts: a hollow lamp shade or light
     foliage weighs less than a solid base (see `spatial_inertia`)."""
 
@@ -51,6 +53,7 @@ class Part:
     rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
     collision: bool = True
     density: float = 1.0
+    material: str = FLAT
 
     def pose(self) -> RigidTransform:
         return RigidTransform(RollPitchYaw(*self.rpy), np.asarray(self.xyz, float))
@@ -139,17 +142,18 @@ class Model:
     mass: float = 1.0
 
 
-def box_between(lo, hi, rgba, collision: bool = True) -> Part:
+def box_between(lo, hi, rgba, collision: bool = True, material: str = FLAT) -> Part:
     """An axis-aligned box spanning the corners `lo` and `hi`: furniture reads as bounds."""
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    return Part("box", tuple(hi - lo), tuple((lo + hi) / 2), rgba=rgba, collision=collision)
+    return Part("box", tuple(hi - lo), tuple((lo + hi) / 2), rgba=rgba, collision=collision,
+                material=material)
 
 
 def cylinder_between(x: float, y: float, z0: float, z1: float, radius: float, rgba,
-                     collision: bool = True) -> Part:
+                     collision: bool = True, material: str = FLAT) -> Part:
     """An upright cylinder of `radius` at (x, y) from height z0 to z1."""
     return Part("cylinder", (radius, z1 - z0), (x, y, (z0 + z1) / 2), rgba=rgba,
-                collision=collision)
+                collision=collision, material=material)
 
 
 def check_size(what: str, size) -> tuple[float, float, float]:
@@ -211,7 +215,8 @@ def visual_instance(shape, pose: RigidTransform, name: str, rgba, label: int) ->
 
 
 def add_parts(plant, body, parts: list[Part], *, label: int, name: str,
-              friction: float = 0.6, hydroelastic_modulus: float = 1e7) -> None:
+              friction: float = 0.6, hydroelastic_modulus: float = 1e7,
+              texture_seed: int = 0) -> None:
     """Register every part of a model on `body`: illustration + perception (render label
     `label`), and proximity (friction + compliant hydroelastic) for the parts with
     `collision`."""

@@ -12,6 +12,7 @@ from pydrake.geometry import CollisionFilterDeclaration
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialVelocity
 
+from sp_drake.sim.models.materials import FLAT
 from sp_drake.sim.truth.labels import encode_label
 from sp_drake.sim.models.objects import build_object
 from sp_drake.sim.models.parts import add_parts, spatial_inertia
@@ -32,12 +33,19 @@ class CarriedObjectSpec:
     size: list[float] = field(default_factory=lambda: [0.12, 0.12, 0.25])
     color: list[float] = field(default_factory=lambda: [0.2, 0.4, 0.7])
     accent: list[float] = field(default_factory=lambda: [0.9, 0.9, 0.9])
+    variant: str = ""
+    material: str = FLAT
+    accent_material: str = FLAT
+    texture_seed: int = 0
     grip_height: float = 0.5
 
     @staticmethod
     def like(obj: ObjectSpec) -> "CarriedObjectSpec":
         return CarriedObjectSpec(category=obj.category, size=list(obj.size),
-                                 color=list(obj.color), accent=list(obj.accent))
+                                 color=list(obj.color), accent=list(obj.accent),
+                                 variant=obj.variant, material=obj.material,
+                                 accent_material=obj.accent_material,
+                                 texture_seed=obj.texture_seed)
 
 
 @dataclass(frozen=True)
@@ -76,10 +84,12 @@ def add_carried_object(plant, scene_graph, stretch: Stretch,
                        spec: CarriedObjectSpec) -> CarriedObject:
     """Add the object as a free body with the grasp weld (plant not yet finalized)."""
     category = check_object_category(spec.category)
-    model = build_object(category, spec.size, spec.color, spec.accent)
+    model = build_object(category, spec.size, spec.color, spec.accent, variant=spec.variant,
+                         material=spec.material, accent_material=spec.accent_material)
     instance = plant.AddModelInstance(CARRIED_NAME)
     body = plant.AddRigidBody(CARRIED_NAME, instance, spatial_inertia(model))
-    add_parts(plant, body, model.parts, label=encode_label(category, 1), name=CARRIED_NAME)
+    add_parts(plant, body, model.parts, label=encode_label(category, 1), name=CARRIED_NAME,
+              texture_seed=spec.texture_seed)
     X_GO = RigidTransform([0.0, 0.0, -spec.grip_height * float(spec.size[2])])
     frame = stretch.grasp_frame
     constraint_id = plant.AddWeldConstraint(

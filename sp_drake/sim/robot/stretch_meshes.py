@@ -28,6 +28,7 @@ import time
 import xml.etree.ElementTree as ET
 
 from sp_drake.errors import ConfigError
+from sp_drake.files import cache_root
 
 log = logging.getLogger(__name__)
 
@@ -51,15 +52,6 @@ _WELDED_JOINTS = ("joint_left_wheel", "joint_right_wheel")
 # hulls, so only the looks change, and only a little.
 MAX_FACES = 3000
 _REWRITE_REVISION = 4  # bump whenever the rewrite changes, so old caches are not reused
-
-
-def cache_root() -> pathlib.Path:
-    """The per-user cache folder of the project (not created)."""
-    if os.environ.get("SP_DRAKE_CACHE"):
-        return pathlib.Path(os.environ["SP_DRAKE_CACHE"]).expanduser()
-    xdg = os.environ.get("XDG_CACHE_HOME")
-    base = pathlib.Path(xdg).expanduser() if xdg else pathlib.Path.home() / ".cache"
-    return base / "sp_drake"
 
 
 def package_urdf(variant: str = "sg3") -> pathlib.Path:

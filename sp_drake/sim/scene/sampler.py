@@ -14,11 +14,12 @@ import numpy as np
 
 from sp_drake.errors import SceneError
 from sp_drake.sim.scene.footprints import Rect, extent_after_yaw, inside, overlaps, to_world
-from sp_drake.sim.models.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES, build_receptacle
+from sp_drake.sim.models.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES
 from sp_drake.sim.models.objects import OBJECT_PALETTES, OBJECT_SIZE_RANGES
 from sp_drake.sim.models.parts import Surface
 from sp_drake.sim.scene.placement_rules import RULES, TRASH_CAN_NEIGHBOURS, PlacementRule
 from sp_drake.sim.scene.room_layouts import ROOM_LAYOUTS, FurnitureSlot
+from sp_drake.sim.scene.spec_models import receptacle_model
 from sp_drake.sim.scene.scene_spec import (FLOOR, ROOM_TYPES, FurnitureSpec, ObjectSpec, RoomSpec,
                                      SceneSpec, validate_scene)
 from sp_drake.vocabulary import FLOOR_OBJECTS, check_object_category, valid_receptacles
@@ -65,8 +66,7 @@ class _Layout:
         self.room = room or RoomSpec(width=_r(rng.uniform(*layout.width)),
                                      depth=_r(rng.uniform(*layout.depth)))
         self.furniture: list[FurnitureSpec] = list(furniture)
-        self.models = {f.name: build_receptacle(f.kind, tuple(f.size), tuple(f.color),
-                                                tuple(f.accent)) for f in self.furniture}
+        self.models = {f.name: receptacle_model(f) for f in self.furniture}
         self.objects: list[ObjectSpec] = []
         self.taken: dict[tuple[str, str, str], set[int]] = {}  # (furniture, surface, cat)
         self.floor_rects: list[Rect] = []
@@ -94,8 +94,7 @@ class _Layout:
                 spec = FurnitureSpec(name=name, kind=kind, xy=[_r(x), _r(y)], yaw=_r(yaw),
                                      size=size, color=color, accent=accent)
                 self.furniture.append(spec)
-                self.models[name] = build_receptacle(kind, tuple(size), tuple(color),
-                                                     tuple(accent))
+                self.models[name] = receptacle_model(spec)
                 return True
         return False
 

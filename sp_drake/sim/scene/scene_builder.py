@@ -9,11 +9,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from sp_drake.sim.models.furniture import build_receptacle
 from sp_drake.sim.truth.labels import LabelInfo, decode_label, encode_label
-from sp_drake.sim.models.objects import build_object
 from sp_drake.sim.models.parts import Part, add_parts, rgba_tuple, spatial_inertia
 from sp_drake.sim.scene.scene_checks import check_scene_geometry
+from sp_drake.sim.scene.spec_models import object_model, receptacle_model
 from sp_drake.sim.scene.scene_spec import SceneSpec, validate_scene
 
 FLOOR_THICKNESS = 0.1
@@ -56,13 +55,14 @@ def _room_parts(spec: SceneSpec) -> tuple[list[Part], list[Part]]:
     room = spec.room
     w, d, h, t = room.width, room.depth, room.height, room.wall_thickness
     floor = [Part("box", (w + 2 * t, d + 2 * t, FLOOR_THICKNESS),
-                  (w / 2, d / 2, -FLOOR_THICKNESS / 2), rgba=rgba_tuple(room.floor_color))]
-    wall_rgba = rgba_tuple(room.wall_color)
+                  (w / 2, d / 2, -FLOOR_THICKNESS / 2), rgba=rgba_tuple(room.floor_color),
+                  material=room.floor_material)]
+    wall = dict(rgba=rgba_tuple(room.wall_color), material=room.wall_material)
     walls = [
-        Part("box", (w + 2 * t, t, h), (w / 2, d + t / 2, h / 2), rgba=wall_rgba),
-        Part("box", (w + 2 * t, t, h), (w / 2, -t / 2, h / 2), rgba=wall_rgba),
-        Part("box", (t, d, h), (w + t / 2, d / 2, h / 2), rgba=wall_rgba),
-        Part("box", (t, d, h), (-t / 2, d / 2, h / 2), rgba=wall_rgba),
+        Part("box", (w + 2 * t, t, h), (w / 2, d + t / 2, h / 2), **wall),
+        Part("box", (w + 2 * t, t, h), (w / 2, -t / 2, h / 2), **wall),
+        Part("box", (t, d, h), (w + t / 2, d / 2, h / 2), **wall),
+        Part("box", (t, d, h), (-t / 2, d / 2, h / 2), **wall),
     ]
     return floor, walls
 
@@ -78,20 +78,24 @@ def add_scene(plant, spec: SceneSpec, *, name: str = "scene",
     labels = scene_labels(spec)
     world = plant.world_body()
     floor, walls = _room_parts(spec)
-    add_parts(plant, world, floor, label=encode_label("floor", 1), name=f"{name}/floor")
-    add_parts(plant, world, walls, label=encode_label("wall", 1), name=f"{name}/walls")
+    add_parts(plant, world, floor, label=encode_label("floor", 1), name=f"{name}/floor",
+              texture_seed=spec.room.texture_seed)
+    add_parts(plant, world, walls, label=encode_label("wall", 1), name=f"{name}/walls",
+              texture_seed=spec.room.texture_seed + 1)
     for f in spec.furniture:
-        model = build_receptacle(f.kind, tuple(f.size), tuple(f.color), tuple(f.accent))
+        model = receptacle_model(f)
         body = plant.AddRigidBody(f.name, instance, spatial_inertia(model))
-        add_parts(plant, body, model.parts, label=labels[f.name], name=f"{name}/{f.name}")
+        add_parts(plant, body, model.parts, label=labels[f.name], name=f"{name}/{f.name}",
+                  texture_seed=f.texture_seed)
         plant.WeldFrames(world.body_frame(), body.body_frame(), _pose([*f.xy, 0.0], f.yaw))
         handles.bodies[f.name] = body
         handles.furniture_names.append(f.name)
         handles.categories[f.name] = f.kind
     for o in spec.objects:
-        model = build_object(o.category, tuple(o.size), tuple(o.color), tuple(o.accent))
+        model = object_model(o)
         body = plant.AddRigidBody(o.name, instance, spatial_inertia(model))
-        add_parts(plant, body, model.parts, label=labels[o.name], name=f"{name}/{o.name}")
+        add_parts(plant, body, model.parts, label=labels[o.name], name=f"{name}/{o.name}",
+                  texture_seed=o.texture_seed)
         if static_objects:
             plant.WeldFrames(world.body_frame(), body.body_frame(), _pose(o.xyz, o.yaw))
         else:

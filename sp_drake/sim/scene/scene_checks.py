@@ -10,7 +10,7 @@ import math
 
 from sp_drake.errors import SceneError
 from sp_drake.sim.scene.footprints import Rect, inside, overlaps
-from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.spec_models import receptacle_model
 from sp_drake.sim.scene.scene_spec import FLOOR, SceneSpec
 
 HEIGHT_TOLERANCE = 0.01  # m an object may float above / sink into its surface
@@ -54,7 +54,7 @@ def check_scene_geometry(scene: SceneSpec) -> SceneSpec:
                 raise SceneError(f"object {o.name!r} on the floor stands inside {hit!r}")
         else:
             f = furniture[o.support]
-            model = build_receptacle(f.kind, tuple(f.size), tuple(f.color), tuple(f.accent))
+            model = receptacle_model(f)
             surfaces = {s.name: s for s in model.surfaces}
             if o.surface not in surfaces:
                 raise SceneError(f"object {o.name!r}: {f.kind} {f.name!r} has no surface "

@@ -2,12 +2,16 @@
 
 Scenes are dataclasses read and written with Drake's `yaml_load_typed` / `yaml_dump_typed`.
 World frame: the room's floor spans [0, width] x [0, depth] at z = 0, z up.
+Appearance is data too: every surface names its material (`materials.MATERIALS`) and a
+texture seed, furniture and objects a shape `variant`, and `lighting` the room's lights.
+Version 1 files (flat colours, one shape per kind, sun + headlight) still load: the fields
+they lack take defaults that give the old look.
 Furniture stands on the floor at (x, y) with a yaw; its model's front faces local -y.
 An object's `xyz` is the world position of its model origin (the centre of its bottom).
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import yaml
@@ -15,9 +19,12 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from sp_drake.errors import SceneError
 from sp_drake.files import atomic_write_text
+from sp_drake.sim.models.materials import FLAT, MATERIALS
+from sp_drake.sim.scene.lighting import LightingSpec, validate_lighting
 from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES
 
-SCENE_FORMAT_VERSION = 1
+SCENE_FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 ROOM_TYPES = ("living_room", "bedroom", "kitchen", "office")
 FLOOR = "floor"
 
@@ -30,6 +37,9 @@ class RoomSpec:
     wall_thickness: float = 0.1
     floor_color: list[float] = field(default_factory=lambda: [0.62, 0.52, 0.42])
     wall_color: list[float] = field(default_factory=lambda: [0.9, 0.88, 0.84])
+    floor_material: str = FLAT
+    wall_material: str = FLAT
+    texture_seed: int = 0
 
 
 @dataclass
@@ -41,6 +51,10 @@ class FurnitureSpec:
     size: list[float] = field(default_factory=lambda: [1.2, 0.8, 0.75])  # width, depth, height
     color: list[float] = field(default_factory=lambda: [0.5, 0.35, 0.2])
     accent: list[float] = field(default_factory=lambda: [0.3, 0.2, 0.1])
+    variant: str = ""  # "" = the kind's first variant
+    material: str = FLAT  # of the parts in `color`
+    accent_material: str = FLAT  # of the parts in `accent`
+    texture_seed: int = 0
 
 
 @dataclass
@@ -52,6 +66,10 @@ class ObjectSpec:
     size: list[float] = field(default_factory=lambda: [0.1, 0.1, 0.25])
     color: list[float] = field(default_factory=lambda: [0.2, 0.4, 0.7])
     accent: list[float] = field(default_factory=lambda: [0.9, 0.9, 0.9])
+    variant: str = ""  # "" = the category's first variant
+    material: str = FLAT
+    accent_material: str = FLAT
+    texture_seed: int = 0
     support: str = FLOOR  # name of the furniture it stands on, or "floor"
     surface: str = ""  # name of the support's surface ("" on the floor)
 
@@ -64,6 +82,7 @@ class SceneSpec:
     room: RoomSpec = field(default_factory=RoomSpec)
     furniture: list[FurnitureSpec] = field(default_factory=list)
     objects: list[ObjectSpec] = field(default_factory=list)
+    lighting: LightingSpec = field(default_factory=LightingSpec)
 
     def furniture_by_name(self) -> dict[str, FurnitureSpec]:
         return {f.name: f for f in self.furniture}
@@ -82,11 +101,17 @@ def _color(value, what: str) -> None:
         raise SceneError(f"{what} must be RGB in [0, 1], got {list(value)}")
 
 
+def _material(value, what: str) -> None:
+    if value not in MATERIALS:
+        raise SceneError(f"{what}: unknown material {value!r}; expected one of "
+                         f"{', '.join(MATERIALS)}")
+
+
 def validate_scene(spec: SceneSpec) -> SceneSpec:
     """Check a scene for everything a builder relies on; raise SceneError naming the field."""
-    if spec.version != SCENE_FORMAT_VERSION:
+    if spec.version not in READABLE_VERSIONS:
         raise SceneError(f"scene version {spec.version} is not supported "
-                         f"(this build reads version {SCENE_FORMAT_VERSION})")
+                         f"(this build reads versions {READABLE_VERSIONS})")
     if spec.room_type not in ROOM_TYPES:
         raise SceneError(f"unknown room_type {spec.room_type!r}; expected one of {ROOM_TYPES}")
     room = spec.room
@@ -94,6 +119,8 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
             "room width/depth/height/wall_thickness", positive=True)
     _color(room.floor_color, "room.floor_color")
     _color(room.wall_color, "room.wall_color")
+    _material(room.floor_material, "room.floor_material")
+    _material(room.wall_material, "room.wall_material")
     names: set[str] = set()
     for i, f in enumerate(spec.furniture):
         what = f"furniture[{i}] ({f.name or 'unnamed'})"
@@ -108,6 +135,8 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
         _vector(f.size, 3, f"{what}.size", positive=True)
         _color(f.color, f"{what}.color")
         _color(f.accent, f"{what}.accent")
+        _material(f.material, f"{what}.material")
+        _material(f.accent_material, f"{what}.accent_material")
         if not (0 <= f.xy[0] <= room.width and 0 <= f.xy[1] <= room.depth):
             raise SceneError(f"{what}: xy {list(f.xy)} lies outside the room "
                              f"[0, {room.width}] x [0, {room.depth}]")
@@ -124,12 +153,15 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
         _vector(o.size, 3, f"{what}.size", positive=True)
         _color(o.color, f"{what}.color")
         _color(o.accent, f"{what}.accent")
+        _material(o.material, f"{what}.material")
+        _material(o.accent_material, f"{what}.accent_material")
         if o.support != FLOOR and o.support not in spec.furniture_by_name():
             raise SceneError(f"{what}: support {o.support!r} is neither 'floor' nor a "
                              "furniture name in this scene")
         if not (0 <= o.xyz[0] <= room.width and 0 <= o.xyz[1] <= room.depth
                 and 0 <= o.xyz[2] <= room.height):
             raise SceneError(f"{what}: xyz {list(o.xyz)} lies outside the room")
+    validate_lighting(spec.lighting, room)
     return spec
 
 
@@ -163,7 +195,12 @@ def load_scene(path) -> SceneSpec:
 
 
 def scene_to_yaml(spec: SceneSpec) -> str:
-    return yaml_dump_typed(validate_scene(spec))
+    """The scene as YAML, written as the current version (a version 1 scene read in is
+    saved as version 2 with the same look)."""
+    spec = validate_scene(spec)
+    if spec.version != SCENE_FORMAT_VERSION:
+        spec = replace(spec, version=SCENE_FORMAT_VERSION)
+    return yaml_dump_typed(spec)
 
 
 def save_scene(spec: SceneSpec, path) -> Path:
