@@ -76,13 +76,15 @@ def _demo(args) -> int:
 
 
 def _data_generate(args) -> int:
-    from sp_drake.data.config import DatasetConfig
+    from sp_drake.data.config import CameraEffectsConfig, DatasetConfig
     from sp_drake.data.generate import count_table, generate_dataset
     from sp_drake.sim.render.cameras import CameraSpec
 
     splits = dict(zip(("train", "val", "test"), args.splits))
     config = DatasetConfig(seed=args.seed, scenes=args.scenes, splits=splits,
-                           camera=CameraSpec(width=args.width, height=args.height))
+                           camera=CameraSpec(width=args.width, height=args.height),
+                           camera_effects=CameraEffectsConfig(
+                               enabled=not args.no_camera_effects))
     records = generate_dataset(args.out, config, workers=args.workers,
                                progress=not args.quiet and sys.stderr.isatty())
     print(count_table(records))
@@ -349,6 +351,9 @@ def build_parser() -> argparse.ArgumentParser:
                      metavar=("TRAIN", "VAL", "TEST"), help="scene fractions per split")
     gen.add_argument("--width", type=int, default=320)
     gen.add_argument("--height", type=int, default=240)
+    gen.add_argument("--no-camera-effects", action="store_true",
+                     help="clean renders in every split (default: exposure, noise and "
+                          "blur on train images)")
     gen.add_argument("--quiet", action="store_true", help="no progress bar")
     gen.set_defaults(func=_data_generate)
     val = data.add_parser("validate", help="check every sample; exit 1 on any problem")

@@ -8,14 +8,17 @@ images and depth beside it::
      "annotations": [{"object_category": <object>, "segmentation": RLE, "bbox": [x, y, w, h],
                       "area": n, "instance_id": k, "receptacle_mask": [RLE, ...]}],
      "receptacle_masks": [{"instance_id": k, "segmentation": RLE}],
-     "surface_masks": [{"instance_id": k, "segmentation": RLE}]}
+     "surface_masks": [{"instance_id": k, "segmentation": RLE}],
+     "camera_effects": {"gain": ..., ...} or null}
 
 RLE is pycocotools' compressed form with ``counts`` as a string. ``depth_img_path`` has no
 extension (the official loader appends ``.npy``). The record-level receptacle and surface
 masks and the instance ids are this project's extension, so that export then import gives
 back exactly the same maps; records without them (the official data) import with ids 1..K
-and receptacle masks gathered from the annotations. Import writes a dataset in this
-project's format, so `SPDataset` trains on either.
+and receptacle masks gathered from the annotations. ``camera_effects`` (the parameters the
+image was recorded with, or null) is carried over the same way; records without it import
+as clean. Import writes a dataset in this project's format, so `SPDataset` trains on
+either.
 """
 
 import json
@@ -25,6 +28,7 @@ import cv2
 import numpy as np
 from pycocotools import mask as rle_codec
 
+from sp_drake.data.camera_effects import CameraEffects
 from sp_drake.data.format import (read_info, read_manifest, read_sample,
                                   sample_files, write_info, write_manifest, write_part,
                                   write_sample_files)
@@ -86,7 +90,8 @@ def export_coco(root, out) -> dict[str, int]:
                          "height": int(s.rgb.shape[0]), "width": int(s.rgb.shape[1]),
                          "category": s.category, "annotations": annotations,
                          "receptacle_masks": receptacles,
-                         "surface_masks": _instances(s.surfaces)})
+                         "surface_masks": _instances(s.surfaces),
+                         "camera_effects": r["camera_effects"]})
         if rows:
             atomic_write_text(out / split / f"{split}_records.json", json.dumps(rows))
         counts[split] = len(rows)
@@ -162,6 +167,12 @@ def import_coco(records_root, out) -> int:
                 depth = np.load(str(_resolve(src, rec["depth_img_path"])) + ".npy",
                                 allow_pickle=False).astype(np.float32)
             category, maps = _record_maps(rec, (h, w))
+            effects = rec.get("camera_effects")
+            if effects is not None:
+                try:
+                    effects = CameraEffects.from_dict(effects).as_dict()
+                except DatasetError as e:
+                    raise DatasetError(f"{path} record {i}: {e}") from None
             sample_id = str(rec.get("id", f"{split}-{i:07d}"))
             files = sample_files(scene_id, sample_id)
             write_sample_files(out, files, {"rgb": rgb, "depth": depth,
@@ -171,6 +182,7 @@ def import_coco(records_root, out) -> int:
                 "id": sample_id, "scene_id": scene_id, "split": split, "view_kind": "imported",
                 "category": category, "category_id": OBJECT_CATEGORIES.index(category),
                 "files": files, "width": w, "height": h, "has_labels": False,
+                "camera_effects": effects,
                 "intrinsics": {"fx": f, "fy": f, "cx": (w - 1) / 2, "cy": (h - 1) / 2},
                 "X_WC": np.eye(4).tolist(),
                 "target_instances": sorted(int(v) for v in np.unique(maps["target"]) if v),

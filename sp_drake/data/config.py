@@ -24,6 +24,41 @@ class ViewpointConfig:
 
 
 @dataclass
+class CameraEffectsConfig:
+    """Seeded camera realism on the model's input image (`camera_effects.py`). Each range
+    is [low, high], drawn uniformly per sample; 8-bit levels for noise, pixels for blur.
+    Default: train split only, so val/test stay clean renders to score against."""
+
+    enabled: bool = True
+    splits: list[str] = field(default_factory=lambda: ["train"])
+    gain: list[float] = field(default_factory=lambda: [0.9, 1.1])  # about +-0.15 EV
+    gamma: list[float] = field(default_factory=lambda: [0.9, 1.1])
+    read_noise: list[float] = field(default_factory=lambda: [0.5, 2.0])  # std, levels
+    shot_noise: list[float] = field(default_factory=lambda: [0.01, 0.06])  # levels^2/level
+    blur_sigma: list[float] = field(default_factory=lambda: [0.0, 0.7])  # pixels
+    motion_blur_p: float = 0.2  # chance of a short motion streak
+    motion_length: list[float] = field(default_factory=lambda: [1.0, 3.0])  # pixels
+
+    def check(self) -> "CameraEffectsConfig":
+        if unknown := set(self.splits) - {"train", "val", "test"}:
+            raise ConfigError(f"camera_effects.splits: unknown split(s) {sorted(unknown)}; "
+                              "expected a list of train/val/test")
+        for name, positive in (("gain", True), ("gamma", True), ("read_noise", False),
+                               ("shot_noise", False), ("blur_sigma", False),
+                               ("motion_length", False)):
+            bounds = getattr(self, name)
+            if (len(bounds) != 2 or bounds[0] > bounds[1] or bounds[0] < 0
+                    or (positive and bounds[0] == 0)):
+                low = "low > 0" if positive else "low >= 0"
+                raise ConfigError(f"camera_effects.{name} must be [low, high] with {low} "
+                                  f"and low <= high, got {bounds}")
+        if not 0 <= self.motion_blur_p <= 1:
+            raise ConfigError(f"camera_effects.motion_blur_p must be in [0, 1], "
+                              f"got {self.motion_blur_p}")
+        return self
+
+
+@dataclass
 class DatasetConfig:
     seed: int = 0
     scenes: int = 200
@@ -31,6 +66,7 @@ class DatasetConfig:
         default_factory=lambda: {"train": 0.8, "val": 0.1, "test": 0.1})
     camera: CameraSpec = field(default_factory=lambda: CameraSpec(width=320, height=240))
     views: ViewpointConfig = field(default_factory=ViewpointConfig)
+    camera_effects: CameraEffectsConfig = field(default_factory=CameraEffectsConfig)
 
     def check(self) -> "DatasetConfig":
         if self.scenes < 1:
@@ -49,6 +85,7 @@ class DatasetConfig:
             raise ConfigError("view counts must be >= 0")
         if len(v.random_tilt_deg) != 2 or v.random_tilt_deg[0] > v.random_tilt_deg[1]:
             raise ConfigError(f"random_tilt_deg must be [low, high], got {v.random_tilt_deg}")
+        self.camera_effects.check()
         return self
 
     def as_dict(self) -> dict:

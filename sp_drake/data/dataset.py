@@ -7,7 +7,9 @@ instance maps), ``depth`` (1 x H x W float32 metres, inf = no return), ``intrins
 (3 x 3 float32, for the returned size), ``sample_id`` (str). With `size`, everything is
 resized (bilinear for the image, nearest for maps and depth). With `augment` (train only)
 the image and all maps are augmented together (`augment.augment`); the intrinsics then
-still describe the unaugmented geometry.
+still describe the unaugmented geometry. The image is as stored: in a generated train
+split it carries the camera effects its record names (``raw(i).record["camera_effects"]``,
+null for a clean render, as in every version 1 dataset).
 """
 
 import numpy as np

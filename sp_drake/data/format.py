@@ -13,6 +13,12 @@ Per sample `<id>`: `.rgb.png` (object-free RGB, the model input), `.depth.npy` (
 metres, inf = no return), `.labels.png` (uint16 render labels of the object-free view,
 see sp_drake.sim.truth.labels), `.target.png`, `.receptacles.png`, `.surfaces.png` (uint16
 instance maps, 0 = background, ids = render labels).
+
+Version 2 adds to every record ``camera_effects`` (the parameters the model input was
+recorded with, `camera_effects.CameraEffects`, or null for a clean render) and, for
+generated samples, ``scene_file`` (the scene.yaml that holds the view's appearance).
+Version 1 datasets still read: their records come back with ``camera_effects: null``.
+Writing into one (resuming its generation) is refused.
 """
 
 import json
@@ -27,7 +33,8 @@ from sp_drake.files import atomic_write_text, write_npy, write_png
 from sp_drake.sim.render.cameras import Intrinsics
 
 FORMAT_NAME = "sp_drake.sp_dataset"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 SHARD_SIZE = 1000
 MAPS = ("labels", "target", "receptacles", "surfaces")
 FILES = ("rgb", "depth") + MAPS
@@ -50,6 +57,17 @@ def sample_files(scene_id: int, sample_id: str) -> dict[str, str]:
     """Paths of a sample's files, relative to the dataset root."""
     base = f"samples/{shard(scene_id)}/{scene_id:06d}/{sample_id}"
     return {k: base + SUFFIX[k] for k in FILES}
+
+
+def scene_file(scene_id: int) -> str:
+    """The scene.yaml of a generated scene, relative to the dataset root."""
+    return f"samples/{shard(scene_id)}/{scene_id:06d}/scene.yaml"
+
+
+def upgrade_record(record: dict) -> dict:
+    """A record as version 2 reads it: one without ``camera_effects`` is a clean render."""
+    record.setdefault("camera_effects", None)
+    return record
 
 
 @dataclass
@@ -118,9 +136,14 @@ def read_parts(root: Path) -> list[dict]:
     parts = []
     for path in sorted((Path(root) / "parts").glob("*/*.json")):
         try:
-            parts.append(json.loads(path.read_text()))
+            part = json.loads(path.read_text())
         except (OSError, ValueError) as e:
             raise DatasetError(f"corrupt scene part {path}: {e}") from None
+        if not isinstance(part, dict) or not isinstance(part.get("samples"), list):
+            raise DatasetError(f"corrupt scene part {path}: expected an object with samples")
+        for record in part["samples"]:
+            upgrade_record(record)
+        parts.append(part)
     return parts
 
 
@@ -137,13 +160,18 @@ def read_manifest(root: Path) -> list[dict]:
     records = []
     for i, line in enumerate(path.read_text().splitlines(), 1):
         try:
-            records.append(json.loads(line))
+            record = json.loads(line)
         except ValueError:
-            raise DatasetError(f"{path}:{i}: not a JSON record") from None
+            record = None
+        if not isinstance(record, dict):
+            raise DatasetError(f"{path}:{i}: not a JSON record")
+        records.append(upgrade_record(record))
     return records
 
 
-def read_info(root: Path) -> dict:
+def read_info(root: Path, *, for_writing: bool = False) -> dict:
+    """The dataset's dataset.json; any readable version, or with `for_writing` (adding to
+    the dataset) only the current one."""
     path = Path(root) / "dataset.json"
     try:
         info = json.loads(path.read_text())
@@ -151,9 +179,17 @@ def read_info(root: Path) -> dict:
         raise DatasetError(f"{root} is not an SP dataset (no dataset.json)") from None
     except ValueError as e:
         raise DatasetError(f"corrupt {path}: {e}") from None
-    if info.get("format") != FORMAT_NAME or info.get("version") != FORMAT_VERSION:
-        raise DatasetError(f"{path}: format {info.get('format')} v{info.get('version')}, "
-                           f"expected {FORMAT_NAME} v{FORMAT_VERSION}")
+    if not isinstance(info, dict):
+        raise DatasetError(f"corrupt {path}: expected a JSON object")
+    version = info.get("version")
+    if info.get("format") != FORMAT_NAME or version not in READABLE_VERSIONS:
+        raise DatasetError(f"{path}: format {info.get('format')} v{version}, expected "
+                           f"{FORMAT_NAME} v{' or v'.join(map(str, READABLE_VERSIONS))}")
+    if for_writing and version != FORMAT_VERSION:
+        raise DatasetError(f"dataset at {root} is format v{version}; this version writes "
+                           f"v{FORMAT_VERSION} and cannot add to it: regenerate it into a new "
+                           "--out (it still loads as it is for training, evaluation, "
+                           "validate and export)")
     return info
 
 

@@ -25,7 +25,7 @@ logger = logging.getLogger(__name__)
 def _check_or_write_info(root: Path, config: DatasetConfig) -> None:
     wanted = json.loads(json.dumps(config.as_dict()))
     if (root / "dataset.json").exists():
-        have = read_info(root)["config"]
+        have = read_info(root, for_writing=True)["config"]
         if have != wanted:
             raise DatasetError(f"{root} holds a dataset generated with another config; "
                                "resume with the same options or choose a new --out")

@@ -8,8 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
+from sp_drake.data.camera_effects import applies, camera_effects
 from sp_drake.data.config import DatasetConfig
-from sp_drake.data.format import scene_dir, sample_files, write_part, write_sample_files
+from sp_drake.data.format import (sample_files, scene_dir, scene_file, write_part,
+                                  write_sample_files)
 from sp_drake.data.viewpoints import coverage, object_candidates, random_viewpoints
 from sp_drake.errors import SPError
 from sp_drake.sim.truth.ground_truth import ground_truth
@@ -35,6 +37,14 @@ def split_of(config: DatasetConfig, scene_id: int) -> str:
 
 def scene_seed(config: DatasetConfig, scene_id: int) -> int:
     return int(np.random.SeedSequence([config.seed, scene_id]).generate_state(1)[0])
+
+
+def effects_rng(config: DatasetConfig, scene_id: int, view_index: int,
+                category: str) -> np.random.Generator:
+    """The camera effects' own stream per sample, apart from the view sampling's, so
+    turning effects on or off leaves the views (and a resumed scene) the same."""
+    return np.random.default_rng(
+        [config.seed, scene_id, 2, view_index, OBJECT_CATEGORIES.index(category)])
 
 
 def _views(renderer: SceneRenderer, scene, config: DatasetConfig, rng) -> list:
@@ -77,7 +87,7 @@ def generate_scene(config: DatasetConfig, scene_id: int, root) -> dict:
 
 def _render_scene(config, scene_id, seed, room_type, split, root) -> list[dict]:
     scene = sample_scene(seed, room_type)
-    save_scene(scene, scene_dir(root, scene_id) / "scene.yaml")
+    save_scene(scene, Path(root) / scene_file(scene_id))  # geometry, materials and lights
     renderer = SceneRenderer(scene, camera=config.camera)
     handles = renderer.station.scene
     rng = np.random.default_rng([config.seed, scene_id, 1])
@@ -95,8 +105,12 @@ def _render_scene(config, scene_id, seed, room_type, split, root) -> list[dict]:
                                  free.intrinsics, view.X_WC)
             sample_id = f"{scene_id:06d}-{index:03d}-{category.replace(' ', '_')}"
             files = sample_files(scene_id, sample_id)
+            rgb, effects = free.rgb, None
+            if applies(config.camera_effects, split):
+                rgb, effects = camera_effects(free.rgb, config.camera_effects,
+                                              effects_rng(config, scene_id, index, category))
             write_sample_files(root, files, {
-                "rgb": free.rgb, "depth": free.depth, "labels": free.labels,
+                "rgb": rgb, "depth": free.depth, "labels": free.labels,
                 "target": truth.target, "receptacles": truth.receptacles,
                 "surfaces": truth.surfaces})
             k = free.intrinsics
@@ -105,6 +119,8 @@ def _render_scene(config, scene_id, seed, room_type, split, root) -> list[dict]:
                 "room_type": room_type, "split": split, "view_kind": view.kind,
                 "view_index": index, "looked_at": view.looked_at, "category": category,
                 "category_id": OBJECT_CATEGORIES.index(category), "files": files,
+                "scene_file": scene_file(scene_id),
+                "camera_effects": None if effects is None else effects.as_dict(),
                 "width": k.width, "height": k.height,
                 "intrinsics": {"fx": k.fx, "fy": k.fy, "cx": k.cx, "cy": k.cy},
                 "X_WC": view.X_WC.GetAsMatrix4().tolist(),

@@ -1,5 +1,6 @@
 """Check a dataset end to end: every sample's files present and well-formed, instance ids
-consistent with the labels, and the manifest in sync with the scene parts."""
+consistent with the labels, camera effects recorded where the config applies them, and
+the manifest in sync with the scene parts."""
 
 import json
 from dataclasses import dataclass
@@ -7,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from sp_drake.data.camera_effects import CameraEffects
 from sp_drake.data.format import (SUFFIX, read_info, read_manifest, read_parts, read_sample,
                                   scene_dir)
 from sp_drake.errors import DatasetError
@@ -18,6 +20,25 @@ from sp_drake.vocabulary import valid_receptacles
 class Problem:
     sample_id: str  # or "scene NNNNNN" / "manifest"
     message: str
+
+
+def _check_record(root: Path, record: dict, effect_splits: set[str] | None) -> list[str]:
+    """The record's own fields: its camera effects and its scene file."""
+    issues = []
+    effects = record["camera_effects"]
+    if effects is not None:
+        try:
+            CameraEffects.from_dict(effects)
+        except DatasetError as e:
+            issues.append(str(e))
+    if effect_splits is not None and (effects is not None) != (record["split"] in effect_splits):
+        issues.append(f"camera_effects is {'set' if effects else 'null'} on a {record['split']}"
+                      f" sample; the config applies them to {sorted(effect_splits)}")
+    if "scene_file" in record:
+        path = (root / record["scene_file"]).resolve()
+        if root.resolve() not in path.parents or not path.is_file():
+            issues.append(f"scene file {record['scene_file']} is missing or outside {root}")
+    return issues
 
 
 def _check_sample(root: Path, record: dict) -> list[str]:
@@ -62,7 +83,9 @@ def _check_sample(root: Path, record: dict) -> list[str]:
 def validate_dataset(root, *, progress=None) -> list[Problem]:
     """All problems found, by sample id; an empty list means the dataset is sound."""
     root = Path(root)
-    read_info(root)
+    effects = read_info(root)["config"].get("camera_effects")
+    effect_splits = None if not isinstance(effects, dict) else (
+        set(effects.get("splits", [])) if effects.get("enabled") else set())
     problems: list[Problem] = []
     parts = read_parts(root)
     from_parts = {r["id"]: r for p in parts for r in p["samples"]}
@@ -89,7 +112,8 @@ def validate_dataset(root, *, progress=None) -> list[Problem]:
                                     "(run generate again to finish it)"))
     iterable = manifest if progress is None else progress(manifest)
     for record in iterable:
-        for message in _check_sample(root, record):
+        for message in (_check_record(root, record, effect_splits)
+                        + _check_sample(root, record)):
             problems.append(Problem(record["id"], message))
     known = {f"{r['id']}{suffix}" for r in manifest for suffix in SUFFIX.values()}
     for p in parts:

@@ -4,11 +4,13 @@ import json
 
 import cv2
 import numpy as np
+import pytest
 
 from sp_drake.data.coco import decode, encode, export_coco, import_coco
 from sp_drake.data.dataset import SPDataset
 from sp_drake.data.format import read_manifest, read_sample
 from sp_drake.data.validate import validate_dataset
+from sp_drake.errors import DatasetError
 
 
 def test_rle_round_trip():
@@ -36,6 +38,8 @@ def test_export_then_import_is_exact(tiny_dataset, tmp_path):
         for key in ("rgb", "depth", "target", "receptacles", "surfaces"):
             assert np.array_equal(getattr(x, key), getattr(y, key)), (r["id"], key)
         assert x.category == y.category
+        assert r["camera_effects"] == original[r["id"]]["camera_effects"]
+    assert any(r["camera_effects"] for r in read_manifest(tmp_path / "back"))
 
 
 def test_official_style_records_import_and_load(tmp_path):
@@ -56,3 +60,8 @@ def test_official_style_records_import_and_load(tmp_path):
     assert item["category"] == "cushion"
     assert item["target"].sum() == 25 and (item["receptacles"] > 0).sum() == sofa.sum()
     assert validate_dataset(tmp_path / "ds") == []
+    assert read_manifest(tmp_path / "ds")[0]["camera_effects"] is None
+    records[0]["camera_effects"] = {"gain": 1.0}
+    (src / "train_records.json").write_text(json.dumps(records))
+    with pytest.raises(DatasetError, match="record 0: camera_effects must have the keys"):
+        import_coco(tmp_path / "official", tmp_path / "ds2")

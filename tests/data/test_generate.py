@@ -1,4 +1,5 @@
-"""Generation end to end on tiny scenes: loader round trip, resume after kill -9, validate."""
+"""Generation end to end on tiny scenes: loader round trip, resume after kill -9, validate,
+camera effects on train images only, version 1 datasets read but not resumed."""
 
 import json
 import shutil
@@ -11,11 +12,16 @@ import numpy as np
 import pytest
 
 from sp_drake.data import scene_samples
+from sp_drake.data.camera_effects import CameraEffects
+from sp_drake.data.coco import export_coco
 from sp_drake.data.dataset import SPDataset
-from sp_drake.data.format import part_path, read_manifest, read_parts
+from sp_drake.data.format import (FORMAT_VERSION, part_path, read_info, read_manifest,
+                                  read_parts, read_sample)
 from sp_drake.data.generate import count_table, generate_dataset
 from sp_drake.data.validate import validate_dataset
 from sp_drake.errors import DatasetError, SceneError
+from sp_drake.sim.scene.sampler import sample_scene
+from sp_drake.sim.scene.scene_spec import scene_to_yaml
 from tests.conftest import tiny_config
 
 
@@ -98,6 +104,12 @@ def test_validate_reports_damage_by_sample(tiny_dataset, tmp_path):
     lines = (root / "manifest.jsonl").read_text().splitlines()
     (root / "manifest.jsonl").write_text("\n".join(lines[1:]) + "\n")
     assert any("not in manifest" in p.message for p in validate_dataset(root))
+    val = next(i for i, line in enumerate(lines[1:], 1) if '"split": "val"' in line)
+    effects = next(r["camera_effects"] for r in records if r["split"] == "train")
+    lines[val] = json.dumps({**json.loads(lines[val]), "camera_effects": effects})
+    (root / "manifest.jsonl").write_text("\n".join(lines[1:]) + "\n")
+    assert any("camera_effects is set on a val sample" in p.message
+               for p in validate_dataset(root))
 
 
 def test_failed_scene_is_recorded_and_skipped(tmp_path, monkeypatch):
@@ -120,3 +132,82 @@ def test_targets_only_keeps_the_samples_with_a_visible_target(tiny_dataset):
     assert all(r["target_pixels"] > 0 for r in with_target.records)
     assert len(with_target) == sum(r["target_pixels"] > 0 for r in everything.records)
     assert 0 < len(with_target) < len(everything)
+
+
+@pytest.fixture(scope="module")
+def clean_twin(tiny_dataset, tmp_path_factory):
+    """The tiny dataset generated again with camera effects off."""
+    config = tiny_config()
+    config.camera_effects.enabled = False
+    root = tmp_path_factory.mktemp("clean") / "sp"
+    return root, generate_dataset(root, config, progress=False)
+
+
+def test_train_images_get_recorded_effects_and_nothing_else_changes(tiny_dataset, clean_twin):
+    root, records = tiny_dataset
+    clean_root, clean = clean_twin
+    assert read_info(root)["version"] == FORMAT_VERSION == 2
+    assert all(r["camera_effects"] is None for r in clean)
+    assert [{**r, "camera_effects": None} for r in records] == clean  # same views, same files
+    for r, c in zip(records, clean):
+        x, y = read_sample(root, r), read_sample(clean_root, c)
+        for key in ("depth", "labels", "target", "receptacles", "surfaces"):
+            assert np.array_equal(getattr(x, key), getattr(y, key)), (r["id"], key)
+        if r["split"] == "train":
+            CameraEffects.from_dict(r["camera_effects"])
+            diff = np.abs(x.rgb.astype(float) - y.rgb)
+            assert 0 < diff.mean() < 20, r["id"]
+        else:
+            assert r["camera_effects"] is None and np.array_equal(x.rgb, y.rgb), r["id"]
+    assert validate_dataset(clean_root) == []
+
+
+def test_samples_point_at_their_scene_and_its_appearance(tiny_dataset):
+    root, records = tiny_dataset
+    for r in {r["scene_id"]: r for r in records}.values():
+        text = (root / r["scene_file"]).read_text()
+        assert "lighting:" in text and "material:" in text
+        assert text == scene_to_yaml(sample_scene(r["scene_seed"], r["room_type"]))
+
+
+def _as_version_1(src, root):
+    """A copy of `src` as the version 1 generator wrote it: no camera_effects, no
+    scene_file, version 1 in dataset.json."""
+    shutil.copytree(src, root)
+    info = json.loads((root / "dataset.json").read_text())
+    info["version"] = 1
+    del info["config"]["camera_effects"]
+    (root / "dataset.json").write_text(json.dumps(info))
+
+    def old(r):
+        return {k: v for k, v in r.items() if k not in ("camera_effects", "scene_file")}
+
+    for path in (root / "parts").glob("*/*.json"):
+        part = json.loads(path.read_text())
+        part["samples"] = [old(r) for r in part["samples"]]
+        path.write_text(json.dumps(part))
+    lines = (root / "manifest.jsonl").read_text().splitlines()
+    (root / "manifest.jsonl").write_text(
+        "".join(json.dumps(old(json.loads(line))) + "\n" for line in lines))
+
+
+def test_version_1_dataset_reads_as_clean_and_is_not_resumed(tiny_dataset, tmp_path):
+    root = tmp_path / "v1"
+    _as_version_1(tiny_dataset[0], root)
+    assert "camera_effects" not in (root / "manifest.jsonl").read_text()
+    train = SPDataset(root, "train")
+    assert len(train) and train.raw(0).record["camera_effects"] is None
+    assert train[0]["image"].shape == (3, 48, 64)
+    assert validate_dataset(root) == []
+    assert sum(export_coco(root, tmp_path / "coco").values()) == len(read_manifest(root))
+    with pytest.raises(DatasetError, match=r"dataset at .*v1 is format v1; .*regenerate"):
+        generate_dataset(root, tiny_config(), progress=False)
+
+
+def test_unknown_format_version_is_refused(tiny_dataset, tmp_path):
+    root = tmp_path / "v9"
+    shutil.copytree(tiny_dataset[0], root)
+    info = json.loads((root / "dataset.json").read_text())
+    (root / "dataset.json").write_text(json.dumps({**info, "version": 9}))
+    with pytest.raises(DatasetError, match="v9, expected sp_drake.sp_dataset v1 or v2"):
+        SPDataset(root, "train")

@@ -56,7 +56,7 @@ def _fingerprint(sources) -> str:
 def _check_or_write_info(root: Path, wanted: dict) -> None:
     wanted = json.loads(json.dumps(wanted))
     if (root / "dataset.json").exists():
-        if read_info(root)["config"] != wanted:
+        if read_info(root, for_writing=True)["config"] != wanted:
             raise DatasetError(f"{root} holds a dataset built from other sources or options; "
                                "resume with the same command or choose a new --out")
     else:
