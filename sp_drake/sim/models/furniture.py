@@ -1,23 +1,27 @@
-"""Parametric receptacles (couch, bed, tables, shelves, ...) built from boxes.
+"""Parametric receptacles (couch, bed, tables, shelves, ...) built from primitives, each
+kind in a few shape variants so rooms look varied.
 
 Every builder takes the overall size (width along x, depth along y, height) and returns a
 `Model` whose parts stay inside [-w/2, w/2] x [-d/2, d/2] x [0, h], with its origin at
 the centre of the footprint on the floor and its front toward -y (backrests, headboards,
-backsplashes and back panels at +y). `Model.surfaces` are the placeable rectangles; each
-lies on the top face of one part, at that face's height.
+backsplashes and back panels at +y). `Model.surfaces` are the placeable rectangles, named
+the same in every variant of a kind; each lies on the top faces of colliding parts at that
+height (one slab, a row of seat cushions, or the rectangle inside a round top).
+The builders live by job in `furniture_soft`, `furniture_tables` and `furniture_storage`.
 """
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.models.materials import FLAT
-from sp_drake.sim.models.parts import (
-    Model,
-    Part,
-    Surface,
-    box_between,
-    check_color,
-    check_size,
-    rgba_tuple,
+from sp_drake.sim.models.furniture_common import Finish
+from sp_drake.sim.models.furniture_soft import BED_VARIANTS, SEATING_VARIANTS
+from sp_drake.sim.models.furniture_storage import CHEST_VARIANTS, COUNTER_VARIANTS, SHELVES_VARIANTS
+from sp_drake.sim.models.furniture_tables import (
+    BEDSIDE_VARIANTS,
+    COFFEE_TABLE_VARIANTS,
+    DESK_VARIANTS,
+    TABLE_VARIANTS,
 )
+from sp_drake.sim.models.materials import FLAT, MATERIALS
+from sp_drake.sim.models.parts import Model, check_color, check_size, rgba_tuple
 from sp_drake.vocabulary import canonical_receptacle
 
 # (width, depth, height) ranges in metres, from typical catalogue furniture.
@@ -79,233 +83,57 @@ _BULK_DENSITY = {
     "bedside table": 109.0,
 }
 
-_DARK = rgba_tuple((0.12, 0.10, 0.08))
-_METAL = rgba_tuple((0.70, 0.70, 0.72))
-KNOB_DEPTH = 0.02  # handles stand this far in front of the drawer fronts
+_BUILDERS = {
+    "couch": SEATING_VARIANTS,
+    "armchair": SEATING_VARIANTS,
+    "bed": BED_VARIANTS,
+    "coffee table": COFFEE_TABLE_VARIANTS,
+    "table": TABLE_VARIANTS,
+    "desk": DESK_VARIANTS,
+    "chest of drawers": CHEST_VARIANTS,
+    "shelves": SHELVES_VARIANTS,
+    "kitchen counter": COUNTER_VARIANTS,
+    "bedside table": BEDSIDE_VARIANTS,
+}
+
+# Shape variants per kind; the first is the default (variant="").
+RECEPTACLE_VARIANTS: dict[str, tuple[str, ...]] = {
+    kind: tuple(variants) for kind, variants in _BUILDERS.items()}
+
+# (main, accent) materials that look right on each kind: what the parts in the main
+# colour and in the accent colour may be made of.
+_WOODEN = (("wood",), ("wood", "plastic"))
+RECEPTACLE_MATERIALS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "couch": (("fabric", "leather"), ("fabric", "leather")),
+    "armchair": (("fabric", "leather"), ("fabric", "leather")),
+    "bed": (("wood", "fabric"), ("fabric",)),  # frame, bedding
+    "coffee table": (("wood", "stone"), ("wood", "metal")),
+    "table": (("wood",), ("wood", "metal")),
+    "desk": (("wood", "plastic"), ("wood", "metal", "plastic")),
+    "chest of drawers": _WOODEN,
+    "shelves": _WOODEN,
+    "kitchen counter": (("wood", "plastic"), ("stone", "tiles")),  # cabinets, worktop
+    "bedside table": _WOODEN,
+}
 
 
 def build_receptacle(kind: str, size, color, accent, *, variant: str = "",
                      material: str = FLAT, accent_material: str = FLAT) -> Model:
-    """A receptacle of `kind` (a vocabulary name or synonym) with overall `size`
-    (width, depth, height) in metres, main `color` and `accent` colour (RGB in [0, 1])."""
+    """A receptacle of `kind` (a vocabulary name or synonym) and shape `variant` ("" = the
+    kind's first) with overall `size` (width, depth, height) in metres, main `color` and
+    `accent` colour (RGB in [0, 1]) worn with `material` and `accent_material`."""
     kind = canonical_receptacle(kind)
     w, d, h = check_size(kind, size)
-    main, trim = rgba_tuple(check_color(kind, color)), rgba_tuple(check_color(kind, accent))
-    parts, surfaces = _BUILDERS[kind](w, d, h, main, trim)
+    variants = _BUILDERS[kind]
+    name = variant or next(iter(variants))
+    if name not in variants:
+        raise SceneError(f"{kind}: unknown variant {variant!r}; expected one of "
+                         f"{', '.join(variants)}")
+    for value in (material, accent_material):
+        if value not in MATERIALS:
+            raise SceneError(f"{kind}: unknown material {value!r}; expected one of "
+                             f"{', '.join(MATERIALS)}")
+    main = Finish(rgba_tuple(check_color(kind, color)), material)
+    trim = Finish(rgba_tuple(check_color(kind, accent)), accent_material)
+    parts, surfaces = variants[name](w, d, h, main, trim)
     return Model(parts, (w, d), h, surfaces, mass=_BULK_DENSITY[kind] * w * d * h)
-
-
-def _top_surface(name: str, part: Part, clearance: float = float("inf"), *,
-                 y_max: float | None = None) -> Surface:
-    """The top face of box `part` as a surface, optionally cut at `y_max` toward the back."""
-    lo, hi = part.bounds()
-    y1 = hi[1] if y_max is None else min(hi[1], y_max)
-    if y1 <= lo[1]:
-        raise SceneError(f"surface {name!r} has no depth left in front of y={y_max:.3f}")
-    return Surface(name, ((lo[0] + hi[0]) / 2, (lo[1] + y1) / 2, hi[2]),
-                   (hi[0] - lo[0], y1 - lo[1]), clearance)
-
-
-def _legs(x0, x1, y0, y1, z1, side, rgba) -> list[Part]:
-    """Four square legs of width `side` in the corners of [x0, x1] x [y0, y1], 0..z1."""
-    return [box_between((x, y, 0.0), (x + side, y + side, z1), rgba)
-            for x in (x0, x1 - side) for y in (y0, y1 - side)]
-
-
-def _drawers(x0, x1, y_front, z0, z1, rows, trim) -> list[Part]:
-    """`rows` drawer fronts stacked in [x0, x1] x [z0, z1], their faces at y_front +
-    KNOB_DEPTH, each with one or two knobs in front (decorative, no collision)."""
-    gap = 0.006
-    parts = []
-    pitch = (z1 - z0) / rows
-    knob_xs = [(x0 + x1) / 2] if x1 - x0 < 0.6 else [x0 + (x1 - x0) / 4, x1 - (x1 - x0) / 4]
-    for i in range(rows):
-        lo_z, hi_z = z0 + i * pitch + gap / 2, z0 + (i + 1) * pitch - gap / 2
-        parts.append(box_between((x0 + gap, y_front + KNOB_DEPTH, lo_z),
-                                 (x1 - gap, y_front + KNOB_DEPTH + 0.02, hi_z), trim))
-        zc = (lo_z + hi_z) / 2
-        for xc in knob_xs:
-            parts.append(box_between((xc - 0.04, y_front, zc - 0.006),
-                                     (xc + 0.04, y_front + KNOB_DEPTH, zc + 0.006),
-                                     _METAL, collision=False))
-    return parts
-
-
-def _seating(w, d, h, main, trim):
-    """Couch or armchair: legs, base, seat cushion between two arms, backrest at +y and
-    back cushions; the seat surface is the cushion top in front of the back cushions."""
-    leg_h = min(0.1, 0.12 * h)
-    seat_top = 0.5 * h
-    cushion_t = min(0.14, 0.5 * (seat_top - leg_h))
-    arm_top = 0.72 * h
-    arm_w = min(0.2, 0.15 * w)
-    back_t = 0.2 * d
-    back_cushion_t = 0.12 * d
-    x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
-    seat = box_between((x0 + arm_w, y0, seat_top - cushion_t), (x1 - arm_w, y1 - back_t, seat_top),
-                       trim)
-    parts = _legs(x0 + 0.03, x1 - 0.03, y0 + 0.03, y1 - 0.03, leg_h, 0.05, _DARK) + [
-        box_between((x0, y0, leg_h), (x1, y1, seat_top - cushion_t), main),  # base
-        seat,
-        box_between((x0, y1 - back_t, leg_h), (x1, y1, h), main),  # backrest
-        box_between((x0, y0, leg_h), (x0 + arm_w, y1 - back_t, arm_top), main),
-        box_between((x1 - arm_w, y0, leg_h), (x1, y1 - back_t, arm_top), main),
-        box_between((x0 + arm_w, y1 - back_t - back_cushion_t, seat_top),
-                    (x1 - arm_w, y1 - back_t, seat_top + 0.75 * (h - seat_top)), trim),
-    ]
-    return parts, [_top_surface("seat", seat, y_max=y1 - back_t - back_cushion_t)]
-
-
-def _bed(w, d, h, main, trim):
-    """Frame, mattress, headboard at +y and pillows (decorative); the mattress surface
-    stops in front of the pillows."""
-    frame_top, mattress_top = 0.25 * h, 0.5 * h
-    head_t, inset = 0.06, 0.02
-    x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
-    mattress = box_between((x0 + inset, y0 + inset, frame_top),
-                           (x1 - inset, y1 - head_t - inset, mattress_top), trim)
-    pillow_d = min(0.4, 0.2 * d)
-    pillow_y = y1 - head_t - inset - pillow_d / 2 - 0.02
-    n_pillows = 2 if w > 1.2 else 1
-    pillow_w = (w - 2 * inset) / n_pillows - 0.08
-    pillows = [
-        Part("ellipsoid", (pillow_w / 2, pillow_d / 2, 0.06),
-             (x0 + inset + (i + 0.5) * (w - 2 * inset) / n_pillows, pillow_y, mattress_top + 0.03),
-             rgba=rgba_tuple((0.96, 0.96, 0.94)), collision=False)
-        for i in range(n_pillows)
-    ]
-    parts = _legs(x0, x1, y0, y1 - head_t, 0.08, 0.06, main) + [
-        box_between((x0, y0, 0.08), (x1, y1 - head_t, frame_top), main),  # frame
-        mattress,
-        box_between((x0, y1 - head_t, 0.0), (x1, y1, h), main),  # headboard
-    ] + pillows
-    return parts, [_top_surface("mattress", mattress, y_max=pillow_y - pillow_d / 2)]
-
-
-def _four_leg_table(w, d, h, main, trim, top_t=0.035, leg=0.05):
-    top = box_between((-w / 2, -d / 2, h - top_t), (w / 2, d / 2, h), main)
-    legs = _legs(-w / 2 + 0.03, w / 2 - 0.03, -d / 2 + 0.03, d / 2 - 0.03, h - top_t, leg, trim)
-    return [top] + legs, [_top_surface("top", top)]
-
-
-def _coffee_table(w, d, h, main, trim):
-    """Low table: a thick top and four legs."""
-    return _four_leg_table(w, d, h, main, trim, top_t=0.04, leg=0.05)
-
-
-def _table(w, d, h, main, trim):
-    """Dining table: top and four legs."""
-    return _four_leg_table(w, d, h, main, trim, top_t=0.035, leg=0.06)
-
-
-def _desk(w, d, h, main, trim):
-    """Top, a side panel on the left, a drawer pedestal on the right and a modesty panel
-    at the back."""
-    top_t, panel_t = 0.03, 0.03
-    x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
-    ped_w = min(0.42, 0.35 * w)
-    top = box_between((x0, y0, h - top_t), (x1, y1, h), main)
-    parts = [
-        top,
-        box_between((x0, y0, 0.0), (x0 + panel_t, y1, h - top_t), main),  # side panel
-        box_between((x1 - ped_w, y0 + KNOB_DEPTH + 0.02, 0.0), (x1, y1, h - top_t), main),
-        box_between((x0 + panel_t, y1 - 0.02, 0.4 * h), (x1 - ped_w, y1, h - top_t), main),
-    ] + _drawers(x1 - ped_w, x1, y0, 0.02, h - top_t - 0.01, 3, trim)
-    return parts, [_top_surface("top", top)]
-
-
-def _chest_of_drawers(w, d, h, main, trim):
-    """Carcass, a top slab, drawer fronts (one per ~20 cm of height) with knobs."""
-    top_t, plinth = 0.03, 0.05
-    x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
-    top = box_between((x0, y0, h - top_t), (x1, y1, h), main)
-    rows = max(2, min(6, round((h - top_t - plinth) / 0.2)))
-    parts = [
-        top,
-        box_between((x0, y0 + KNOB_DEPTH + 0.02, 0.0), (x1, y1, h - top_t), main),  # carcass
-    ] + _drawers(x0 + 0.02, x1 - 0.02, y0, plinth, h - top_t - 0.01, rows, trim)
-    return parts, [_top_surface("top", top)]
-
-
-def _bedside_table(w, d, h, main, trim):
-    """Short legs, a small carcass with one drawer front, and a top slab."""
-    top_t, leg_h = 0.025, min(0.1, 0.2 * h)
-    x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
-    top = box_between((x0, y0, h - top_t), (x1, y1, h), main)
-    body_y0 = y0 + KNOB_DEPTH + 0.02
-    drawer_z0 = leg_h + 0.55 * (h - top_t - leg_h)
-    parts = [top] + _legs(x0 + 0.01, x1 - 0.01, body_y0, y1 - 0.01, leg_h, 0.04, main) + [
-        box_between((x0, body_y0, leg_h), (x1, y1, h - top_t), main),
-    ] + _drawers(x0 + 0.02, x1 - 0.02, y0, drawer_z0, h - top_t - 0.01, 1, trim)
-    return parts, [_top_surface("top", top)]
-
-
-def _shelves(w, d, h, main, trim):
-    """Open bookcase: two sides, a back panel at +y, a plinth board, a top cap and evenly
-    spaced boards about every 35 cm. shelf_0 is the bottom board; each shelf's clearance
-    is the free height up to the next board."""
-    side_t, back_t, board_t, cap_t, plinth = 0.02, 0.01, 0.02, 0.02, 0.08
-    x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
-    inner = (h - cap_t) - plinth
-    gaps = max(1, round(inner / 0.35))
-    clearance = (inner - (gaps - 1) * board_t) / gaps
-    if clearance <= 0:
-        raise SceneError(f"shelves of height {h:.3f} m leave no room between boards")
-    cap = box_between((x0, y0, h - cap_t), (x1, y1, h), main)
-    parts = [
-        cap,
-        box_between((x0, y0, 0.0), (x0 + side_t, y1, h - cap_t), main),
-        box_between((x1 - side_t, y0, 0.0), (x1, y1, h - cap_t), main),
-        box_between((x0 + side_t, y1 - back_t, 0.0), (x1 - side_t, y1, h - cap_t), trim),
-    ]
-    surfaces = []
-    for i in range(gaps):
-        z_top = plinth + i * (clearance + board_t)
-        board = box_between((x0 + side_t, y0, z_top - (plinth if i == 0 else board_t)),
-                            (x1 - side_t, y1 - back_t, z_top), main)
-        parts.append(board)
-        surfaces.append(_top_surface(f"shelf_{i}", board, clearance))
-    surfaces.append(_top_surface("top", cap))
-    return parts, surfaces
-
-
-def _kitchen_counter(w, d, h, main, trim):
-    """Plinth, cabinet carcass with doors and handles, a worktop slab and a backsplash
-    panel standing on the worktop at +y; the top surface is the slab in front of it."""
-    splash_h, splash_t, slab_t, plinth = 0.15 * h, 0.02, 0.04, 0.1
-    overhang = KNOB_DEPTH + 0.01
-    x0, x1, y0, y1 = -w / 2, w / 2, -d / 2, d / 2
-    slab_top = h - splash_h
-    slab = box_between((x0, y0, slab_top - slab_t), (x1, y1, slab_top), trim)
-    door_y0 = y0 + overhang
-    parts = [
-        slab,
-        box_between((x0, y1 - splash_t, slab_top), (x1, y1, h), trim),  # backsplash
-        box_between((x0, door_y0 + 0.02 + 0.05, 0.0), (x1, y1, plinth), _DARK),  # toe kick
-        box_between((x0, door_y0 + 0.02, plinth), (x1, y1, slab_top - slab_t), main),
-    ]
-    doors = max(1, round(w / 0.6))
-    pitch = w / doors
-    for i in range(doors):
-        dx0, dx1 = x0 + i * pitch + 0.003, x0 + (i + 1) * pitch - 0.003
-        parts.append(box_between((dx0, door_y0, plinth + 0.003),
-                                 (dx1, door_y0 + 0.02, slab_top - slab_t - 0.003), main))
-        handle_x = dx1 - 0.05 if i % 2 == 0 else dx0 + 0.03
-        parts.append(box_between((handle_x, door_y0 - KNOB_DEPTH, slab_top - slab_t - 0.2),
-                                 (handle_x + 0.02, door_y0, slab_top - slab_t - 0.05),
-                                 _METAL, collision=False))
-    return parts, [_top_surface("top", slab, y_max=y1 - splash_t)]
-
-
-_BUILDERS = {
-    "couch": _seating,
-    "armchair": _seating,
-    "bed": _bed,
-    "coffee table": _coffee_table,
-    "table": _table,
-    "desk": _desk,
-    "chest of drawers": _chest_of_drawers,
-    "shelves": _shelves,
-    "kitchen counter": _kitchen_counter,
-    "bedside table": _bedside_table,
-}

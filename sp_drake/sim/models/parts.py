@@ -22,6 +22,7 @@ from pydrake.geometry import (
     Ellipsoid,
     GeometryInstance,
     IllustrationProperties,
+    Mesh,
     PerceptionProperties,
     ProximityProperties,
     RenderLabel,
@@ -33,7 +34,9 @@ from pydrake.multibody.plant import CoulombFriction
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 
 from sp_drake.errors import SceneError
-from sp_drake.sim.models.materials import FLAT
+from sp_drake.sim.models.materials import FLAT, MATERIAL_TILE_M
+from sp_drake.sim.render.textures import texture_path
+from sp_drake.sim.render.uv_meshes import uv_mesh_path
 
 SHAPES = ("box", "cylinder", "sphere", "ellipsoid")
 
@@ -203,13 +206,37 @@ def rgba_tuple(color, alpha: float = 1.0) -> tuple[float, float, float, float]:
 
 def visual_instance(shape, pose: RigidTransform, name: str, rgba, label: int) -> GeometryInstance:
     """A geometry with illustration and perception roles; perception carries `label`."""
-    instance = GeometryInstance(pose, shape, name)
-    illustration = IllustrationProperties()
-    illustration.AddProperty("phong", "diffuse", Rgba(*rgba))
+    instance = illustration_instance(shape, pose, name, rgba)
     perception = PerceptionProperties()
     perception.AddProperty("phong", "diffuse", Rgba(*rgba))
     perception.AddProperty("label", "id", RenderLabel(int(label)))
+    instance.set_perception_properties(perception)
+    return instance
+
+
+def illustration_instance(shape, pose: RigidTransform, name: str, rgba) -> GeometryInstance:
+    """A flat-coloured geometry for the illustration role only (what Meshcat shows)."""
+    instance = GeometryInstance(pose, shape, name)
+    illustration = IllustrationProperties()
+    illustration.AddProperty("phong", "diffuse", Rgba(*rgba))
     instance.set_illustration_properties(illustration)
+    return instance
+
+
+def textured_instance(part: Part, name: str, label: int, seed: int) -> GeometryInstance:
+    """The perception-only twin of a textured part: a mesh with texture coordinates in
+    metres and its material's texture, the base colour baked in (the renderer multiplies
+    the texture by the diffuse colour, so that stays white). Same `label` as flat."""
+    if part.material not in MATERIAL_TILE_M:
+        raise SceneError(f"{name}: unknown material {part.material!r}; expected one of "
+                         f"{sorted(MATERIAL_TILE_M)}")
+    mesh = uv_mesh_path(part.shape, part.size, MATERIAL_TILE_M[part.material])
+    instance = GeometryInstance(part.pose(), Mesh(str(mesh)), name)
+    perception = PerceptionProperties()
+    perception.AddProperty("phong", "diffuse", Rgba(1.0, 1.0, 1.0, part.rgba[3]))
+    perception.AddProperty("phong", "diffuse_map",
+                           str(texture_path(part.material, part.rgba[:3], seed)))
+    perception.AddProperty("label", "id", RenderLabel(int(label)))
     instance.set_perception_properties(perception)
     return instance
 
@@ -219,14 +246,22 @@ def add_parts(plant, body, parts: list[Part], *, label: int, name: str,
               texture_seed: int = 0) -> None:
     """Register every part of a model on `body`: illustration + perception (render label
     `label`), and proximity (friction + compliant hydroelastic) for the parts with
-    `collision`."""
+    `collision`. A part whose material is not flat is illustrated as its flat primitive
+    and perceived as a textured mesh (`textured_instance`, pattern drawn from
+    `texture_seed`), so Meshcat stays light and the camera sees the material."""
     friction_model = CoulombFriction(friction, friction)
     for i, part in enumerate(parts):
         shape = part.drake_shape()
         pose = part.pose()
         part_name = f"{name}/part{i}"
-        plant.RegisterVisualGeometry(
-            body, visual_instance(shape, pose, part_name + "/visual", part.rgba, label))
+        if part.material == FLAT:
+            plant.RegisterVisualGeometry(
+                body, visual_instance(shape, pose, part_name + "/visual", part.rgba, label))
+        else:
+            plant.RegisterVisualGeometry(
+                body, illustration_instance(shape, pose, part_name + "/visual", part.rgba))
+            plant.RegisterVisualGeometry(
+                body, textured_instance(part, part_name + "/texture", label, texture_seed))
         if part.collision:
             props = ProximityProperties()
             AddContactMaterial(friction=friction_model, properties=props)

@@ -1,5 +1,6 @@
-"""Receptacles: shapes inside their box, surfaces on real top faces, things rest on them,
-and a rendered couch carries its label."""
+"""Receptacles, every shape variant of every kind: shapes inside their box, surfaces on
+real top faces, things rest on them, materials from the known set, and a rendered couch
+carries its label."""
 
 import numpy as np
 import pytest
@@ -19,7 +20,14 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
 from sp_drake.errors import CategoryError, SceneError, SPError
-from sp_drake.sim.models.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES, build_receptacle
+from sp_drake.sim.models.furniture import (
+    RECEPTACLE_MATERIALS,
+    RECEPTACLE_PALETTES,
+    RECEPTACLE_SIZE_RANGES,
+    RECEPTACLE_VARIANTS,
+    build_receptacle,
+)
+from sp_drake.sim.models.materials import FLAT, MATERIALS
 from sp_drake.sim.truth.labels import encode_label
 from sp_drake.sim.models.objects import OBJECT_SIZE_RANGES, build_object
 from sp_drake.sim.models.parts import add_model_body, spatial_inertia
@@ -27,23 +35,38 @@ from sp_drake.vocabulary import RECEPTACLE_CATEGORIES
 from tests.sim.models.test_objects import FRACTIONS, size_at
 
 SURFACE_NAMES = {"couch": ["seat"], "armchair": ["seat"], "bed": ["mattress"]}
+KIND_VARIANTS = [(k, v) for k in RECEPTACLE_CATEGORIES for v in RECEPTACLE_VARIANTS[k]]
+# Size fractions along (width, depth, height): the diagonal and two lopsided corners,
+# since a sampler draws each dimension on its own.
+SIZE_POINTS = [(f, f, f) for f in FRACTIONS] + [(0.0, 1.0, 0.0), (1.0, 0.0, 1.0)]
+SEAM = 0.006  # a point this close to a supporting face is bridged (seams between cushions)
 
 
-def build(kind, f=0.5):
+def sized(kind, fractions):
+    return tuple(lo + f * (hi - lo) for (lo, hi), f in zip(RECEPTACLE_SIZE_RANGES[kind],
+                                                             fractions))
+
+
+def build(kind, f=0.5, variant="", fractions=None):
     color, accent = RECEPTACLE_PALETTES[kind][0]
-    return build_receptacle(kind, size_at(RECEPTACLE_SIZE_RANGES[kind], f), color, accent)
+    size = sized(kind, fractions) if fractions else size_at(RECEPTACLE_SIZE_RANGES[kind], f)
+    return build_receptacle(kind, size, color, accent, variant=variant)
 
 
 def test_tables_cover_every_kind():
-    assert set(RECEPTACLE_SIZE_RANGES) == set(RECEPTACLE_CATEGORIES) == set(RECEPTACLE_PALETTES)
+    kinds = set(RECEPTACLE_CATEGORIES)
+    assert set(RECEPTACLE_SIZE_RANGES) == kinds == set(RECEPTACLE_PALETTES)
+    assert set(RECEPTACLE_VARIANTS) == kinds == set(RECEPTACLE_MATERIALS)
+    assert all(len(v) >= 2 and len(set(v)) == len(v) for v in RECEPTACLE_VARIANTS.values())
 
 
-@pytest.mark.parametrize("f", FRACTIONS)
-@pytest.mark.parametrize("kind", RECEPTACLE_CATEGORIES)
-def test_parts_fill_the_declared_box(kind, f):
-    w, d, h = size_at(RECEPTACLE_SIZE_RANGES[kind], f)
-    model = build(kind, f)
+@pytest.mark.parametrize("fractions", SIZE_POINTS)
+@pytest.mark.parametrize("kind, variant", KIND_VARIANTS)
+def test_parts_fill_the_declared_box(kind, variant, fractions):
+    w, d, h = sized(kind, fractions)
+    model = build(kind, variant=variant, fractions=fractions)
     assert model.footprint == (w, d) and model.height == h
+    assert all(p.shape in ("box", "cylinder", "sphere", "ellipsoid") for p in model.parts)
     lows, highs = zip(*(p.bounds() for p in model.parts))
     assert np.all(np.array(lows) >= np.array([-w / 2, -d / 2, 0.0]) - 1e-9)
     assert np.all(np.array(highs) <= np.array([w / 2, d / 2, h]) + 1e-9)
@@ -53,23 +76,41 @@ def test_parts_fill_the_declared_box(kind, f):
     assert 5.0 < model.mass < 250.0
 
 
-def _supporting_part(model, surface):
-    """The colliding box whose top face holds `surface`, or None."""
+def _top_face_holds(part, z, xy, margin=1e-9) -> np.ndarray:
+    """Which of the points `xy` (N x 2) the top face of upright colliding `part` holds
+    at height z."""
+    no = np.zeros(len(xy), bool)
+    if not part.collision or any(abs(a) > 1e-12 for a in part.rpy):
+        return no
+    lo, hi = part.bounds()
+    if abs(hi[2] - z) > 1e-9:
+        return no
+    if part.shape == "box":
+        return np.all((lo[:2] - margin <= xy) & (xy <= hi[:2] + margin), axis=1)
+    if part.shape == "cylinder":
+        return np.hypot(*(xy - np.asarray(part.xyz[:2])).T) <= part.size[0] + margin
+    return no
+
+
+def _supporting_parts(model, surface):
+    """The colliding parts whose top faces carry `surface`, or [] when any point of the
+    rectangle (on a 1 cm grid) is off every face by more than a cushion seam."""
     cx, cy, z = surface.center
     sx, sy = surface.size
-    for part in model.parts:
-        lo, hi = part.bounds()
-        if (part.collision and part.shape == "box" and abs(hi[2] - z) < 1e-9
-                and lo[0] - 1e-9 <= cx - sx / 2 and cx + sx / 2 <= hi[0] + 1e-9
-                and lo[1] - 1e-9 <= cy - sy / 2 and cy + sy / 2 <= hi[1] + 1e-9):
-            return part
-    return None
+    xs = np.linspace(cx - sx / 2, cx + sx / 2, max(3, int(sx / 0.01)))
+    ys = np.linspace(cy - sy / 2, cy + sy / 2, max(3, int(sy / 0.01)))
+    xy = np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
+    exact = [_top_face_holds(p, z, xy) for p in model.parts]
+    near = np.any([_top_face_holds(p, z, xy, SEAM) for p in model.parts], axis=0)
+    if not near.all():
+        return []
+    return [p for p, held in zip(model.parts, exact) if held.any()]
 
 
-@pytest.mark.parametrize("f", FRACTIONS)
-@pytest.mark.parametrize("kind", RECEPTACLE_CATEGORIES)
-def test_surfaces_lie_on_top_faces(kind, f):
-    model = build(kind, f)
+@pytest.mark.parametrize("fractions", SIZE_POINTS)
+@pytest.mark.parametrize("kind, variant", KIND_VARIANTS)
+def test_surfaces_lie_on_top_faces(kind, variant, fractions):
+    model = build(kind, variant=variant, fractions=fractions)
     names = [s.name for s in model.surfaces]
     if kind == "shelves":
         assert names == [f"shelf_{i}" for i in range(len(names) - 1)] + ["top"]
@@ -78,7 +119,7 @@ def test_surfaces_lie_on_top_faces(kind, f):
         assert names == SURFACE_NAMES.get(kind, ["top"])
     for surface in model.surfaces:
         assert min(surface.size) > 0.1
-        assert _supporting_part(model, surface) is not None, (kind, surface)
+        assert _supporting_parts(model, surface), (kind, variant, surface)
         # Nothing solid above the surface lower than its clearance.
         centre, half = np.array(surface.center[:2]), np.array(surface.size) / 2
         z = surface.center[2]
@@ -90,22 +131,55 @@ def test_surfaces_lie_on_top_faces(kind, f):
                 assert lo[2] >= z + surface.clearance - 1e-9, (kind, surface.name, part)
 
 
-def test_seating_and_bed_surfaces_are_in_front_of_the_back():
-    for kind in ("couch", "armchair", "bed"):
-        model = build(kind)
-        surface = model.surfaces[0]
-        back_edge = surface.center[1] + surface.size[1] / 2
-        assert back_edge < model.footprint[1] / 2 - 0.15  # backrest / pillows behind it
-        assert surface.center[1] - surface.size[1] / 2 == pytest.approx(-model.footprint[1] / 2,
-                                                                         abs=0.03)
-    counter = build("kitchen counter")
+@pytest.mark.parametrize("kind", RECEPTACLE_CATEGORIES)
+def test_default_variant_is_the_first(kind):
+    assert build(kind).parts == build(kind, variant=RECEPTACLE_VARIANTS[kind][0]).parts
+
+
+@pytest.mark.parametrize("kind", RECEPTACLE_CATEGORIES)
+def test_variants_of_a_kind_differ_in_geometry(kind):
+    shapes = [sorted((p.shape, np.round(p.size, 4).tolist(), np.round(p.xyz, 4).tolist())
+                     for p in build(kind, variant=v).parts) for v in RECEPTACLE_VARIANTS[kind]]
+    assert all(a != b for i, a in enumerate(shapes) for b in shapes[i + 1:])
+
+
+def test_unknown_variant_names_the_kind_and_the_choices():
+    with pytest.raises(SceneError, match="table: unknown variant 'throne'") as info:
+        build("table", variant="throne")
+    assert all(v in str(info.value) for v in RECEPTACLE_VARIANTS["table"])
+
+
+@pytest.mark.parametrize("kind, n_seat", [("couch", (2, 3)), ("armchair", (1,))])
+def test_seats_have_separate_cushions_in_front_of_the_back(kind, n_seat):
+    for variant in ("classic", "rolled_arms"):
+        for f in FRACTIONS:
+            model = build(kind, f, variant)
+            assert len(_supporting_parts(model, model.surfaces[0])) in n_seat, (variant, f)
+
+
+@pytest.mark.parametrize("kind, variant", [kv for kv in KIND_VARIANTS
+                                           if kv[0] in ("couch", "armchair", "bed")])
+def test_seating_and_bed_surfaces_are_in_front_of_the_back(kind, variant):
+    model = build(kind, variant=variant)
+    surface = model.surfaces[0]
+    back_edge = surface.center[1] + surface.size[1] / 2
+    assert back_edge < model.footprint[1] / 2 - 0.15  # backrest / pillows behind it
+    front = 0.06 if variant == "footboard" else 0.03  # the duvet tucks in behind a footboard
+    assert surface.center[1] - surface.size[1] / 2 == pytest.approx(-model.footprint[1] / 2,
+                                                                     abs=front)
+
+
+@pytest.mark.parametrize("variant", RECEPTACLE_VARIANTS["kitchen counter"])
+def test_counter_top_stops_at_the_backsplash(variant):
+    counter = build("kitchen counter", variant=variant)
     top = counter.surfaces[0]
-    assert top.center[1] + top.size[1] / 2 < counter.footprint[1] / 2  # backsplash behind
+    assert top.center[1] + top.size[1] / 2 < counter.footprint[1] / 2
 
 
 @pytest.mark.parametrize("f", FRACTIONS)
-def test_shelf_clearances_are_positive_and_consistent(f):
-    model = build("shelves", f)
+@pytest.mark.parametrize("variant", RECEPTACLE_VARIANTS["shelves"])
+def test_shelf_clearances_are_positive_and_consistent(variant, f):
+    model = build("shelves", f, variant)
     shelves, top = model.surfaces[:-1], model.surfaces[-1]
     clearances = [s.clearance for s in shelves]
     assert all(0.25 < c < 0.45 for c in clearances)
@@ -114,6 +188,30 @@ def test_shelf_clearances_are_positive_and_consistent(f):
     boards = np.diff(zs + [top.center[2]]) - clearances  # board (or top cap) thickness
     assert np.all(boards > 0.005) and np.all(boards < 0.05)
     assert top.clearance == float("inf") and top.center[2] == pytest.approx(model.height)
+
+
+def test_material_tables_name_known_materials():
+    for kind, (main, accent) in RECEPTACLE_MATERIALS.items():
+        assert main and accent, kind
+        assert set(main) | set(accent) <= set(MATERIALS) - {FLAT}, kind
+
+
+@pytest.mark.parametrize("kind, variant", KIND_VARIANTS)
+def test_parts_wear_the_main_and_accent_materials(kind, variant):
+    main, accent = RECEPTACLE_MATERIALS[kind][0][0], RECEPTACLE_MATERIALS[kind][1][-1]
+    color, trim = RECEPTACLE_PALETTES[kind][0]
+    size = size_at(RECEPTACLE_SIZE_RANGES[kind], 0.5)
+    model = build_receptacle(kind, size, color, trim, variant=variant, material=main,
+                             accent_material=accent)
+    worn = {p.material for p in model.parts}
+    assert worn <= set(MATERIALS) - {FLAT} and {main, accent} <= worn
+    for part in model.parts:
+        if part.rgba[:3] == tuple(color):
+            assert part.material == main, part
+        elif part.rgba[:3] == tuple(trim):
+            assert part.material == accent, part
+    with pytest.raises(SceneError, match="unknown material"):
+        build_receptacle(kind, size, color, trim, variant=variant, material="chrome")
 
 
 @pytest.mark.parametrize("kind, size, color, error, words", [
@@ -155,11 +253,11 @@ RESTING = {
 }
 
 
-@pytest.mark.parametrize("kind", RECEPTACLE_CATEGORIES)
-def test_objects_rest_on_every_surface_of_a_welded_receptacle(kind):
+@pytest.mark.parametrize("kind, variant", KIND_VARIANTS)
+def test_objects_rest_on_every_surface_of_a_welded_receptacle(kind, variant):
     category, size = RESTING[kind]
     size = size or size_at(OBJECT_SIZE_RANGES[category], 0.0)
-    receptacle = build(kind)
+    receptacle = build(kind, variant=variant)
     builder = DiagramBuilder()
     plant, _ = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=2e-3, discrete_contact_approximation="sap"), builder)
