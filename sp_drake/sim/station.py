@@ -13,14 +13,15 @@ The head camera is called ``head_camera``; world cameras carry the names their c
 import math
 from dataclasses import dataclass, field, replace
 
-from pydrake.geometry import (LightParameter, MakeRenderEngineVtk, MeshcatVisualizer,
-                              MeshcatVisualizerParams, RenderEngineVtkParams, Role)
+from pydrake.geometry import (MakeRenderEngineVtk, MeshcatVisualizer, MeshcatVisualizerParams,
+                              Role)
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import RgbdSensor
 
 from sp_drake.errors import ConfigError
 from sp_drake.sim.render.cameras import CameraSpec, look_from, render_cameras
+from sp_drake.sim.render.lights import render_params
 from sp_drake.sim.robot.carried_object import CarriedObject, CarriedObjectSpec, add_carried_object
 from sp_drake.sim.scene.free_space import free_spots
 from sp_drake.sim.render.llvm_guard import load_triton_first
@@ -68,19 +69,6 @@ class Station:
     stretch: Stretch | None
     sensors: dict[str, RgbdSensor]
     carried: CarriedObject | None = None
-
-
-def render_params() -> RenderEngineVtkParams:
-    """Headless VTK (the GL engine does not run without a display): a sun-like light from
-    above so top faces read brighter than sides, plus a headlight so walls facing the camera are not dark."""
-    return RenderEngineVtkParams(
-        default_clear_color=[0.9, 0.9, 0.9],
-        lights=[
-            LightParameter(type="directional", frame="world", direction=[0.3, 0.2, -1.0],
-                           intensity=0.7),
-            LightParameter(type="directional", frame="camera", direction=[0.0, 0.0, 1.0],
-                           intensity=0.65),
-        ])
 
 
 def _add_sensor(builder, scene_graph, name: str, parent_frame_id, X_PB, spec):
@@ -131,7 +119,7 @@ def build_station(scene: SceneSpec, *, config: StationConfig | None = None,
                if config.carried is not None else None)
     plant.Finalize()
     load_triton_first()
-    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_params()))
+    scene_graph.AddRenderer(RENDERER, MakeRenderEngineVtk(render_params(scene.lighting)))
 
     sensors = {}
     if stretch is not None and config.with_head_camera:

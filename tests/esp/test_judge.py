@@ -5,7 +5,7 @@ import math
 import pytest
 
 from sp_drake.esp.judge import Placement, classify, is_success, surface_at
-from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.spec_models import receptacle_model
 from sp_drake.sim.scene.sampler import sample_scene
 
 
@@ -15,7 +15,7 @@ def living_room():
 
 
 def _surface_point(f):
-    model = build_receptacle(f.kind, tuple(f.size), tuple(f.color), tuple(f.accent))
+    model = receptacle_model(f)
     cx, cy, h = model.surfaces[0].center
     c, s = math.cos(f.yaw), math.sin(f.yaw)
     return [f.xy[0] + c * cx - s * cy, f.xy[1] + s * cx + c * cy, h]

@@ -117,7 +117,8 @@ class Part:
         smallest radius, so small round parts stay round and big ones stay cheap."""
         if self.shape == "box":
             return 0.05  # boxes are not tessellated by the hint
-        return float(np.clip(0.5 * min(self.size), 0.005, 0.05))
+        radius = self.size[0] if self.shape == "cylinder" else min(self.size)
+        return float(np.clip(0.5 * radius, 0.005, 0.05))
 
 
 @dataclass(frozen=True)

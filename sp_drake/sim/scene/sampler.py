@@ -4,18 +4,23 @@ Furniture is laid out first (against walls, free-standing, or relative to anothe
 as `room_layouts` says), then objects are put on receptacles valid for them following the
 convention table in `placement_rules`. Every pose is checked in 2D (no two footprints
 overlap, everything inside the room) and in height (shelf clearance), so objects rest on
-their surfaces without interpenetrating. The same seed gives the same scene.
+their surfaces without interpenetrating. The same seed gives the same scene: the layout
+from the seed's generator, the lights and the looks (materials, colours of the room, shape
+variants, texture seeds; `appearance`) from streams of their own.
 """
 
 import logging
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from sp_drake.errors import SceneError
 from sp_drake.sim.scene.footprints import Rect, extent_after_yaw, inside, overlaps, to_world
 from sp_drake.sim.models.furniture import RECEPTACLE_PALETTES, RECEPTACLE_SIZE_RANGES
-from sp_drake.sim.models.objects import OBJECT_PALETTES, OBJECT_SIZE_RANGES
+from sp_drake.sim.models.objects import OBJECT_PALETTES, OBJECT_VARIANTS, object_size_ranges
+from sp_drake.sim.scene.appearance import draw_furniture_look, draw_object_look, draw_room_look
+from sp_drake.sim.scene.lighting import sample_lighting
 from sp_drake.sim.models.parts import Surface
 from sp_drake.sim.scene.placement_rules import RULES, TRASH_CAN_NEIGHBOURS, PlacementRule
 from sp_drake.sim.scene.room_layouts import ROOM_LAYOUTS, FurnitureSlot
@@ -30,6 +35,9 @@ FURNITURE_GAP = 0.08  # free space kept between two pieces of furniture (m)
 OBJECT_GAP = 0.01  # between two objects, and between an object and a surface's edge
 WALL_GAP = 0.01  # between a piece's back and the wall
 MAX_ATTEMPTS = 40  # whole-layout retries before giving up
+LYING_BOOKS = "stack"  # a book variant that never stands upright in a row
+# Streams of the scene seed besides the layout's: lights and looks (materials, variants).
+LIGHT_STREAM, LOOK_STREAM = 1, 2
 
 
 class _Retry(Exception):
@@ -58,13 +66,15 @@ def _footprint(f: FurnitureSpec) -> Rect:
 class _Layout:
     """One attempt at a scene: the room, the pieces placed so far and their models."""
 
-    def __init__(self, rng, room_type: str, room: RoomSpec | None = None,
+    def __init__(self, rng, look, room_type: str, room: RoomSpec | None = None,
                  furniture: list[FurnitureSpec] = ()):
         self.rng = rng
+        self.look = look  # appearance draws, apart from the layout's
         self.room_type = room_type
         layout = ROOM_LAYOUTS[room_type]
         self.room = room or RoomSpec(width=_r(rng.uniform(*layout.width)),
-                                     depth=_r(rng.uniform(*layout.depth)))
+                                     depth=_r(rng.uniform(*layout.depth)),
+                                     **draw_room_look(look, room_type))
         self.furniture: list[FurnitureSpec] = list(furniture)
         self.models = {f.name: receptacle_model(f) for f in self.furniture}
         self.objects: list[ObjectSpec] = []
@@ -83,6 +93,7 @@ class _Layout:
         rng = self.rng
         size = _draw_size(rng, RECEPTACLE_SIZE_RANGES[kind])
         color, accent = _draw_colors(rng, RECEPTACLE_PALETTES[kind])
+        look = draw_furniture_look(self.look, kind, color)
         name = f"{kind.replace(' ', '_')}_{sum(f.kind == kind for f in self.furniture) + 1}"
         for _ in range(30):
             pose = self._furniture_pose(where, size)
@@ -92,7 +103,10 @@ class _Layout:
             rect = Rect(x, y, yaw, size[0], size[1])
             if self.fits(rect):
                 spec = FurnitureSpec(name=name, kind=kind, xy=[_r(x), _r(y)], yaw=_r(yaw),
-                                     size=size, color=color, accent=accent)
+                                     size=size, color=color, accent=accent,
+                                     variant=look.variant, material=look.material,
+                                     accent_material=look.accent_material,
+                                     texture_seed=look.texture_seed)
                 self.furniture.append(spec)
                 self.models[name] = receptacle_model(spec)
                 return True
@@ -137,22 +151,30 @@ class _Layout:
     # ---- objects ----
     def add_object(self, category: str, index: int) -> bool:
         rng = self.rng
-        size = _draw_size(rng, OBJECT_SIZE_RANGES[category])
+        look = draw_object_look(self.look, category)
         color, accent = _draw_colors(rng, OBJECT_PALETTES[category])
         name = f"{category.replace(' ', '_')}_{index}"
-        if category in FLOOR_OBJECTS:
-            placed = self._place_on_floor(category, size)
+        # A variant that fits nowhere (a stack of books where books stand in rows) gives
+        # way to the category's default shape.
+        for look in dict.fromkeys([look, replace(look, variant=OBJECT_VARIANTS[category][0])]):
+            size = _draw_size(rng, object_size_ranges(category, look.variant))
+            if category in FLOOR_OBJECTS:
+                placed = self._place_on_floor(category, size)
+            else:
+                placed = self._place_on_receptacle(category, size, look.variant)
+            if placed is not None:
+                break
         else:
-            placed = self._place_on_receptacle(category, size)
-        if placed is None:
             return False
         xyz, yaw, support, surface, size = placed
         self.objects.append(ObjectSpec(
             name=name, category=category, xyz=[_r(v) for v in xyz], yaw=_r(yaw),
-            size=size, color=color, accent=accent, support=support, surface=surface))
+            size=size, color=color, accent=accent, support=support, surface=surface,
+            variant=look.variant, material=look.material, accent_material=look.accent_material,
+            texture_seed=look.texture_seed))
         return True
 
-    def _place_on_receptacle(self, category: str, size):
+    def _place_on_receptacle(self, category: str, size, variant: str):
         valid = set(valid_receptacles(category))
         candidates = [f for f in self.furniture if f.kind in valid]
         order = self.rng.permutation(len(candidates))
@@ -165,6 +187,8 @@ class _Layout:
             surfaces = [surfaces[i] for i in self.rng.permutation(len(surfaces))]
             if rule.row:
                 surfaces.sort(key=lambda s: -len(self.taken.get((f.name, s.name, category), ())))
+            if category == "book" and rule.upright_book and variant == LYING_BOOKS:
+                continue
             for surface in surfaces:
                 placed = self._place_on_surface(f, surface, rule, category, size)
                 if placed is not None:
@@ -251,30 +275,33 @@ def _book_size(size, *, upright: bool) -> list[float]:
 def sample_scene(seed: int, room_type: str | None = None) -> SceneSpec:
     """A scene for `seed` (and a room type, drawn from the seed when None)."""
     rng = np.random.default_rng(seed)
+    look = np.random.default_rng(np.random.SeedSequence([seed, LOOK_STREAM]))
     if room_type is None:
         room_type = ROOM_TYPES[int(rng.integers(len(ROOM_TYPES)))]
     if room_type not in ROOM_LAYOUTS:
         raise SceneError(f"unknown room type {room_type!r}; expected one of {ROOM_TYPES}")
     for attempt in range(MAX_ATTEMPTS):
         try:
-            return _attempt(rng, room_type, seed)
+            return _attempt(rng, look, room_type, seed)
         except _Retry as e:
             logger.debug("seed %d attempt %d: %s", seed, attempt, e)
     raise SceneError(f"could not lay out a {room_type} for seed {seed} "
                      f"in {MAX_ATTEMPTS} attempts")
 
 
-def _attempt(rng, room_type: str, seed: int) -> SceneSpec:
+def _attempt(rng, look, room_type: str, seed: int) -> SceneSpec:
     layout = ROOM_LAYOUTS[room_type]
-    scene = _Layout(rng, room_type)
+    scene = _Layout(rng, look, room_type)
     for slot in layout.furniture:
         _add_slot(scene, slot)
     counts = {c: int(rng.integers(lo, hi + 1)) for c, (lo, hi) in layout.objects.items()}
     _add_objects(scene, counts)
     if not scene.objects:
         raise _Retry("no object could be placed")
+    lights = np.random.default_rng(np.random.SeedSequence([seed, LIGHT_STREAM]))
     spec = SceneSpec(seed=int(seed), room_type=room_type, room=scene.room,
-                     furniture=scene.furniture, objects=scene.objects)
+                     furniture=scene.furniture, objects=scene.objects,
+                     lighting=sample_lighting(lights, scene.room, scene.furniture))
     return validate_scene(spec)
 
 
@@ -292,11 +319,13 @@ def populate(scene: SceneSpec, counts: dict[str, int], seed: int) -> SceneSpec:
     validate_scene(scene)
     for category in counts:
         check_object_category(category)
-    layout = _Layout(np.random.default_rng(seed), scene.room_type, scene.room, scene.furniture)
+    layout = _Layout(np.random.default_rng(seed),
+                     np.random.default_rng(np.random.SeedSequence([seed, LOOK_STREAM])),
+                     scene.room_type, scene.room, scene.furniture)
     _add_objects(layout, counts)
     return validate_scene(SceneSpec(seed=int(seed), room_type=scene.room_type,
                                     room=scene.room, furniture=list(scene.furniture),
-                                    objects=layout.objects))
+                                    objects=layout.objects, lighting=scene.lighting))
 
 
 def _add_slot(scene: _Layout, slot: FurnitureSlot) -> None:

@@ -8,6 +8,7 @@ import pytest
 from sp_drake.errors import SPError
 from sp_drake.sim.scene.footprints import Rect, inside, overlaps
 from sp_drake.sim.models.furniture import build_receptacle
+from sp_drake.sim.scene.spec_models import receptacle_model
 from sp_drake.sim.scene.sampler import populate, sample_scene
 from sp_drake.sim.scene.scene_spec import FLOOR, FurnitureSpec, SceneSpec, scene_to_yaml
 from sp_drake.vocabulary import valid_receptacles
@@ -47,8 +48,7 @@ def test_objects_rest_on_valid_receptacles(seed, room):
             continue
         f = furniture[o.support]
         assert f.kind in valid_receptacles(o.category)
-        surface = {s.name: s for s in build_receptacle(f.kind, tuple(f.size), tuple(f.color),
-                                                       tuple(f.accent)).surfaces}[o.surface]
+        surface = {s.name: s for s in receptacle_model(f).surfaces}[o.surface]
         assert o.xyz[2] == pytest.approx(surface.center[2], abs=1e-4)
         assert o.size[2] <= surface.clearance
         lx, ly = _local(f, o.xyz)
