@@ -1,6 +1,9 @@
 """Render throughput: colour + depth + label frames per second in a sampled living room
 with the Stretch in view, at 640x480 and 320x240 (world camera), for the upright 360x640
 head camera, and for the same 640x480 view without the robot (its cost, as a ratio).
+The 320x240 view is also rendered in the version 1 look (`classic_look`: flat colours,
+default shapes, sun + headlight), the two looks taking turns frame by frame, for the cost
+of textures, shape variants and indoor lights as a ratio measured in one run.
 Writes benchmarks/results/render.json.
 
     .venv/bin/python benchmarks/render.py [--frames 30]
@@ -21,6 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
 
 from sp_drake.sim.render.cameras import CameraSpec, look_at  # noqa: E402
+from sp_drake.sim.scene.appearance import classic_look  # noqa: E402
 from sp_drake.sim.scene.free_space import free_spots  # noqa: E402
 from sp_drake.sim.truth.labels import encode_label  # noqa: E402
 from sp_drake.sim.scene.sampler import sample_scene  # noqa: E402
@@ -85,6 +89,7 @@ def main() -> None:
             info = head.default_color_render_camera().core().intrinsics()
             times = time_camera(station, context, "head_camera", args.frames, None)
             results[f"head_{info.width()}x{info.height()}"] = _summary(times, None)
+    results.update(compare_looks(scene, X_WC, args.frames))
     config = StationConfig(with_robot=False, world_cameras=[
         WorldCamera(name="bench", camera=CameraSpec(width=640, height=480))])
     station = build_station(scene, config=config)
@@ -92,6 +97,9 @@ def main() -> None:
     results["world_640x480_room_only"] = _summary(
         time_camera(station, context, "bench", args.frames, X_WC), None)
     for key, r in results.items():
+        if not isinstance(r, dict):
+            print(f"{key}: {r}")
+            continue
         print(f"{key:18s} median {r['median_ms']:7.1f} ms/frame  {r['fps']:5.1f} frames/s "
               f"(colour+depth+label, {r['frames']} frames)")
     out = Path(args.out)
@@ -100,6 +108,25 @@ def main() -> None:
                                "scene": "living_room seed 7, Stretch in view",
                                "results": results}, indent=2) + "\n")
     print(f"wrote {out}")
+
+
+def compare_looks(scene, X_WC, frames: int) -> dict:
+    """The 320x240 robot-in-view frame in the classic look and in the scene's own, timed in
+    turns so load on the machine falls on both alike."""
+    config = StationConfig(world_cameras=[
+        WorldCamera(name="bench", camera=CameraSpec(width=320, height=240))])
+    runs = {}
+    for look, spec in (("classic", classic_look(scene)), ("new", scene)):
+        station = build_station(spec, config=config)
+        runs[look] = (station, station.diagram.CreateDefaultContext())
+    times = {look: [] for look in runs}
+    for _ in range(frames):
+        for look, (station, context) in runs.items():
+            times[look] += time_camera(station, context, "bench", 1, X_WC)
+    out = {f"world_320x240_{look}_look": _summary(t, None) for look, t in times.items()}
+    ratio = statistics.median(times["new"]) / statistics.median(times["classic"])
+    out["new_vs_classic_look_320x240"] = round(ratio, 3)
+    return out
 
 
 def _summary(times, robot_px) -> dict:

@@ -19,9 +19,11 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
 from sp_drake.errors import SceneError
 from sp_drake.files import atomic_write_text
+from sp_drake.sim.models.furniture import RECEPTACLE_VARIANTS
 from sp_drake.sim.models.materials import FLAT, MATERIALS
+from sp_drake.sim.models.objects import OBJECT_VARIANTS
 from sp_drake.sim.scene.lighting import LightingSpec, validate_lighting
-from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES
+from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES, canonical_receptacle
 
 SCENE_FORMAT_VERSION = 2
 READABLE_VERSIONS = (1, 2)
@@ -107,6 +109,12 @@ def _material(value, what: str) -> None:
                          f"{', '.join(MATERIALS)}")
 
 
+def _variant(value, known: tuple[str, ...], what: str) -> None:
+    if value and value not in known:
+        raise SceneError(f"{what}: unknown variant {value!r}; expected one of "
+                         f"{', '.join(known)} (or empty for {known[0]!r})")
+
+
 def validate_scene(spec: SceneSpec) -> SceneSpec:
     """Check a scene for everything a builder relies on; raise SceneError naming the field."""
     if spec.version not in READABLE_VERSIONS:
@@ -137,6 +145,7 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
         _color(f.accent, f"{what}.accent")
         _material(f.material, f"{what}.material")
         _material(f.accent_material, f"{what}.accent_material")
+        _variant(f.variant, RECEPTACLE_VARIANTS[canonical_receptacle(f.kind)], f"{what}.variant")
         if not (0 <= f.xy[0] <= room.width and 0 <= f.xy[1] <= room.depth):
             raise SceneError(f"{what}: xy {list(f.xy)} lies outside the room "
                              f"[0, {room.width}] x [0, {room.depth}]")
@@ -155,6 +164,7 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
         _color(o.accent, f"{what}.accent")
         _material(o.material, f"{what}.material")
         _material(o.accent_material, f"{what}.accent_material")
+        _variant(o.variant, OBJECT_VARIANTS[o.category], f"{what}.variant")
         if o.support != FLOOR and o.support not in spec.furniture_by_name():
             raise SceneError(f"{what}: support {o.support!r} is neither 'floor' nor a "
                              "furniture name in this scene")

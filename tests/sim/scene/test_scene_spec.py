@@ -33,6 +33,14 @@ def test_round_trip(tmp_path):
      "support 'table_9'"),
     ("objects: [{name: o, category: vase, xyz: [1, 1, .nan]}]\n", "finite"),
     ("version: 7\n", "version 7 is not supported"),
+    ("room: {floor_material: velvet}\n", "room.floor_material: unknown material 'velvet'"),
+    ("furniture: [{name: a, kind: table, xy: [1, 1], material: jade}]\n",
+     "unknown material 'jade'"),
+    ("furniture: [{name: a, kind: table, xy: [1, 1], variant: hexagonal}]\n",
+     "unknown variant 'hexagonal'"),
+    ("objects: [{name: o, category: vase, xyz: [1, 1, 0], variant: urn}]\n",
+     "unknown variant 'urn'"),
+    ("lighting: {lights: [{type: laser}]}\n", "lights\\[0\\].type"),
 ])
 def test_bad_yaml_is_rejected_clearly(text, message):
     with pytest.raises(SceneError, match=message):
