@@ -76,15 +76,21 @@ def _demo(args) -> int:
 
 
 def _data_generate(args) -> int:
-    from sp_drake.data.config import CameraEffectsConfig, DatasetConfig
+    from sp_drake.data.config import DatasetConfig, load_dataset_config
     from sp_drake.data.generate import count_table, generate_dataset
-    from sp_drake.sim.render.cameras import CameraSpec
 
-    splits = dict(zip(("train", "val", "test"), args.splits))
-    config = DatasetConfig(seed=args.seed, scenes=args.scenes, splits=splits,
-                           camera=CameraSpec(width=args.width, height=args.height),
-                           camera_effects=CameraEffectsConfig(
-                               enabled=not args.no_camera_effects))
+    config = load_dataset_config(args.config) if args.config else DatasetConfig()
+    for name in ("seed", "scenes"):
+        if getattr(args, name) is not None:
+            setattr(config, name, getattr(args, name))
+    if args.splits is not None:
+        config.splits = dict(zip(("train", "val", "test"), args.splits))
+    if args.width is not None:
+        config.camera.width = args.width
+    if args.height is not None:
+        config.camera.height = args.height
+    if args.no_camera_effects:
+        config.camera_effects.enabled = False
     records = generate_dataset(args.out, config, workers=args.workers,
                                progress=not args.quiet and sys.stderr.isatty())
     print(count_table(records))
@@ -344,13 +350,14 @@ def build_parser() -> argparse.ArgumentParser:
         dest="data_command", required=True)
     gen = data.add_parser("generate", help="render a dataset (resumes an interrupted run)")
     gen.add_argument("--out", required=True)
-    gen.add_argument("--scenes", type=int, default=200)
-    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--config", help="YAML of DatasetConfig fields; the flags below override it")
+    gen.add_argument("--scenes", type=int, help="default 200")
+    gen.add_argument("--seed", type=int, help="default 0")
     gen.add_argument("--workers", type=int, default=1)
-    gen.add_argument("--splits", type=float, nargs=3, default=[0.8, 0.1, 0.1],
-                     metavar=("TRAIN", "VAL", "TEST"), help="scene fractions per split")
-    gen.add_argument("--width", type=int, default=320)
-    gen.add_argument("--height", type=int, default=240)
+    gen.add_argument("--splits", type=float, nargs=3, metavar=("TRAIN", "VAL", "TEST"),
+                     help="scene fractions per split (default 0.8 0.1 0.1)")
+    gen.add_argument("--width", type=int, help="default 320")
+    gen.add_argument("--height", type=int, help="default 240")
     gen.add_argument("--no-camera-effects", action="store_true",
                      help="clean renders in every split (default: exposure, noise and "
                           "blur on train images)")

@@ -1,9 +1,13 @@
 """The typed configuration of a generated SP dataset (saved in the dataset's root)."""
 
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from pydrake.common.yaml import yaml_load_typed
 
 from sp_drake.errors import ConfigError
 from sp_drake.sim.render.cameras import CameraSpec
+from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 
 @dataclass
@@ -16,6 +20,9 @@ class ViewpointConfig:
     height_jitter: float = 0.05  # uniform +- metres
     min_coverage: float = 0.05  # fraction of the frame the looked-at object must cover
     views_per_object: int = 2  # kept "looking at object" views per object instance
+    # Per category, kept views per instance instead of `views_per_object` (more for
+    # categories that are rare in rooms or small in the frame).
+    views_per_category: dict[str, int] = field(default_factory=dict)
     candidates_per_object: int = 12  # rendered candidates tried per object, at most
     random_views_per_scene: int = 4
     random_tilt_deg: list[float] = field(default_factory=lambda: [-45.0, 0.0])
@@ -67,6 +74,11 @@ class DatasetConfig:
     camera: CameraSpec = field(default_factory=lambda: CameraSpec(width=320, height=240))
     views: ViewpointConfig = field(default_factory=ViewpointConfig)
     camera_effects: CameraEffectsConfig = field(default_factory=CameraEffectsConfig)
+    # A train sample whose visible target covers less than this fraction of the image (no
+    # target, a sliver at the frame's edge, a target hidden behind furniture) is not
+    # written: training learns from views that show where the object was. Val and test
+    # keep every sample (their empty-target views are what RSP and RSR need).
+    train_min_target_fraction: float = 0.0
 
     def check(self) -> "DatasetConfig":
         if self.scenes < 1:
@@ -85,8 +97,28 @@ class DatasetConfig:
             raise ConfigError("view counts must be >= 0")
         if len(v.random_tilt_deg) != 2 or v.random_tilt_deg[0] > v.random_tilt_deg[1]:
             raise ConfigError(f"random_tilt_deg must be [low, high], got {v.random_tilt_deg}")
+        unknown = set(v.views_per_category) - set(OBJECT_CATEGORIES)
+        if unknown:
+            raise ConfigError(f"views.views_per_category: unknown categories {sorted(unknown)}")
+        if any(n < 0 for n in v.views_per_category.values()):
+            raise ConfigError("views.views_per_category: counts must be >= 0")
+        if not 0 <= self.train_min_target_fraction < 1:
+            raise ConfigError(f"train_min_target_fraction must be in [0, 1), "
+                              f"got {self.train_min_target_fraction}")
         self.camera_effects.check()
         return self
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+def load_dataset_config(path) -> DatasetConfig:
+    """A DatasetConfig from a YAML file of its fields (missing ones keep their defaults)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+        return yaml_load_typed(schema=DatasetConfig, data=text).check()
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"cannot read dataset config {path}: {e}") from None
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise ConfigError(f"{path}: does not match the dataset config schema: {e}") from None

@@ -54,8 +54,10 @@ def _views(renderer: SceneRenderer, scene, config: DatasetConfig, rng) -> list:
     views = []
     for obj in scene.objects:
         kept = 0
-        for candidate in object_candidates(scene, obj, v, rng)[:v.candidates_per_object]:
-            if kept >= v.views_per_object:
+        wanted = v.views_per_category.get(obj.category, v.views_per_object)
+        tries = v.candidates_per_object * max(1, -(-wanted // max(1, v.views_per_object)))
+        for candidate in object_candidates(scene, obj, v, rng)[:tries]:
+            if kept >= wanted:
                 break
             if coverage(renderer.render_labels(candidate.X_WC), labels_of[obj.name]) \
                     >= v.min_coverage:
@@ -72,11 +74,13 @@ def generate_scene(config: DatasetConfig, scene_id: int, root) -> dict:
     seed = scene_seed(config, scene_id)
     room_type = ROOM_TYPES[scene_id % len(ROOM_TYPES)]
     part = {"scene_id": scene_id, "scene_seed": seed, "room_type": room_type,
-            "split": split_of(config, scene_id), "status": "ok", "error": "", "samples": []}
+            "split": split_of(config, scene_id), "status": "ok", "error": "", "samples": [],
+            "dropped_train_samples": 0}
     out = scene_dir(root, scene_id)
     shutil.rmtree(out, ignore_errors=True)  # leftovers of an interrupted run
     try:
-        part["samples"] = _render_scene(config, scene_id, seed, room_type, part["split"], root)
+        part["samples"], part["dropped_train_samples"] = _render_scene(
+            config, scene_id, seed, room_type, part["split"], root)
     except (SPError, RuntimeError) as e:
         logger.warning("scene %d (seed %d) failed and is skipped: %s", scene_id, seed, e)
         shutil.rmtree(out, ignore_errors=True)
@@ -85,21 +89,25 @@ def generate_scene(config: DatasetConfig, scene_id: int, root) -> dict:
     return part
 
 
-def _render_scene(config, scene_id, seed, room_type, split, root) -> list[dict]:
+def _render_scene(config, scene_id, seed, room_type, split, root) -> tuple[list[dict], int]:
+    """The records of a scene's samples, and how many train samples had too little target."""
     scene = sample_scene(seed, room_type)
     save_scene(scene, Path(root) / scene_file(scene_id))  # geometry, materials and lights
     renderer = SceneRenderer(scene, camera=config.camera)
     handles = renderer.station.scene
     rng = np.random.default_rng([config.seed, scene_id, 1])
     categories = sorted({o.category for o in scene.objects})
-    records = []
+    records, dropped = [], 0
     for index, view in enumerate(_views(renderer, scene, config, rng)):
         frame = renderer.render(view.X_WC)
         for category in categories:
             hidden = handles.names_of(category)
-            visible = np.isin(frame.labels, [handles.labels[n] for n in hidden]).any()
-            if view.kind == "object" and not visible:
+            shown = np.isin(frame.labels, [handles.labels[n] for n in hidden]).mean()
+            if view.kind == "object" and not shown:
                 continue  # looking views keep the categories they show; random keep all
+            if split == "train" and shown < config.train_min_target_fraction:
+                dropped += 1  # the target pixels are where the instances show
+                continue
             free = renderer.render(view.X_WC, hidden=hidden)
             truth = ground_truth(category, frame.labels, free.labels, free.depth,
                                  free.intrinsics, view.X_WC)
@@ -128,4 +136,4 @@ def _render_scene(config, scene_id, seed, room_type, split, root) -> list[dict]:
                 "target_pixels": int((truth.target > 0).sum()),
                 "surface_pixels": int((truth.surfaces > 0).sum()),
             })
-    return records
+    return records, dropped

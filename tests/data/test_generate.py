@@ -211,3 +211,42 @@ def test_unknown_format_version_is_refused(tiny_dataset, tmp_path):
     (root / "dataset.json").write_text(json.dumps({**info, "version": 9}))
     with pytest.raises(DatasetError, match="v9, expected sp_drake.sp_dataset v1 or v2"):
         SPDataset(root, "train")
+
+
+def test_target_rich_training_data(tiny_dataset, tmp_path):
+    """With a minimum target fraction, train samples show a target that big (the rest are
+    counted as dropped), val/test keep every sample; per-category view counts add views."""
+    _, everything = tiny_dataset
+    config = tiny_config()
+    config.train_min_target_fraction = 0.02
+    config.views.views_per_category = {"book": 3}
+    records = generate_dataset(tmp_path / "rich", config, workers=1, progress=False)
+    train = [r for r in records if r["split"] == "train"]
+    assert train and all(r["target_pixels"] >= 0.02 * r["width"] * r["height"] for r in train)
+    dropped = sum(p["dropped_train_samples"] for p in read_parts(tmp_path / "rich"))
+    small = [r for r in everything if r["split"] == "train"
+             and r["target_pixels"] < 0.02 * r["width"] * r["height"]]
+    assert dropped >= len(small) > 0
+    def random_held_out(rs):
+        return [r["category"] for r in rs if r["split"] != "train" and r["view_kind"] == "random"]
+    assert random_held_out(records) == random_held_out(everything)
+    books = [r for r in records if r["view_kind"] == "object" and "book" in r["looked_at"]]
+    old_books = [r for r in everything if r["view_kind"] == "object" and "book" in r["looked_at"]]
+    assert len({(r["scene_id"], r["view_index"]) for r in books}) > len(
+        {(r["scene_id"], r["view_index"]) for r in old_books})
+
+
+def test_dataset_config_file_and_flags(tmp_path):
+    from sp_drake.cli import main
+
+    (tmp_path / "data.yaml").write_text(
+        "scenes: 1\nseed: 5\ncamera: {width: 48, height: 36}\ntrain_min_target_fraction: 0.5\n"
+        "views: {views_per_object: 1, candidates_per_object: 2, random_views_per_scene: 1}\n")
+    assert main(["data", "generate", "--config", str(tmp_path / "data.yaml"),
+                 "--width", "40", "--out", str(tmp_path / "d"), "--quiet"]) == 0
+    config = read_info(tmp_path / "d")["config"]
+    assert config["camera"]["width"] == 40 and config["camera"]["height"] == 36
+    assert config["train_min_target_fraction"] == 0.5 and config["scenes"] == 1
+    (tmp_path / "bad.yaml").write_text("views: {views_per_category: {unicorn: 2}}\n")
+    assert main(["data", "generate", "--config", str(tmp_path / "bad.yaml"),
+                 "--out", str(tmp_path / "e"), "--quiet"]) == 2
