@@ -189,6 +189,25 @@ def _train(args) -> int:
     return 0
 
 
+def _nearest_note(name: str) -> str | None:
+    """For an object name outside the trained categories and aliases: which trained
+    category it is nearest to by meaning, or that it is far from all of them."""
+    from sp_drake.errors import CategoryError
+    from sp_drake.perception.text_encoders import FAR_SIMILARITY, nearest_category
+    from sp_drake.vocabulary import check_object_category
+
+    try:
+        check_object_category(name)
+    except CategoryError:
+        nearest, similarity = nearest_category(name)
+        if similarity < FAR_SIMILARITY:
+            return (f"{name!r} is far from every trained object (nearest: {nearest}, cosine "
+                    f"similarity {similarity:.2f} < {FAR_SIMILARITY:.2f}); predicting anyway")
+        return (f"{name!r} is not a trained object; nearest trained category: {nearest} "
+                f"(cosine similarity {similarity:.2f})")
+    return None
+
+
 def _predict(args) -> int:
     import numpy as np
 
@@ -196,12 +215,18 @@ def _predict(args) -> int:
     from sp_drake.image_io import read_rgb
     from sp_drake.overlay import overlay
     from sp_drake.perception.placer import SemanticPlacer
+    from sp_drake.perception.text_encoders import object_name
     from sp_drake.vocabulary import check_object_category
 
-    category = check_object_category(args.object)
-    image = read_rgb(args.image)
+    name = object_name(args.object)
     placer = SemanticPlacer.load(args.checkpoint)
-    prob = placer.predict(image, category)
+    label = name if placer.open_vocabulary else check_object_category(name)
+    image = read_rgb(args.image)
+    if placer.open_vocabulary:
+        note = _nearest_note(name)
+        if note:
+            print(note, file=sys.stderr)
+    prob = placer.predict(image, name)
     out = Path(args.out)
     stem = out.with_suffix("")
     mask = prob > 0.5
@@ -209,7 +234,7 @@ def _predict(args) -> int:
     write_png(Path(f"{stem}_prob.png"), (np.clip(prob, 0, 1) * 255).round().astype(np.uint8))
     write_png(Path(f"{stem}_mask.png"), mask)
     write_png(out.with_suffix(".png"), overlay(image, mask, color=(40, 220, 40)))
-    print(f"{category}: {100 * mask.mean():.1f}% of the image is a likely placement; wrote "
+    print(f"{label}: {100 * mask.mean():.1f}% of the image is a likely placement; wrote "
           f"{out.with_suffix('.png')} (overlay), {stem}_prob.png/.npy, {stem}_mask.png")
     return 0
 
@@ -416,7 +441,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr = sub.add_parser("predict", help="where could OBJECT go in IMAGE? (probabilities, mask, "
                                         "overlay)")
     pr.add_argument("--image", required=True, help="any RGB image file (PNG, JPEG, ...)")
-    pr.add_argument("--object", required=True, help='an object category, e.g. "table lamp"')
+    pr.add_argument("--object", required=True,
+                    help='an object, e.g. "table lamp" (any name for a sentence-text model)')
     pr.add_argument("--out", required=True, help="overlay PNG; _prob.png/.npy, _mask.png "
                                                  "beside it")
     pr.add_argument("--checkpoint", help="a saved model folder (default: the shipped model)")

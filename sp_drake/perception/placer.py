@@ -1,20 +1,19 @@
 """`SemanticPlacer`: a trained CLIP-UNet as an SP method — RGB image of any size and an
-object category in, float32 placement probabilities at the image's size out."""
+object name in, float32 placement probabilities at the image's size out. A model with the
+sentence text encoder takes any object name; the others take the trained categories and
+their aliases."""
 
 from dataclasses import asdict
-from pathlib import Path
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
-from sp_drake.errors import CheckpointError, SPError
+from sp_drake.errors import CheckpointError, ImageError, SPError
 from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
-from sp_drake.perception.sp_method import check_inputs
-from sp_drake.vocabulary import OBJECT_CATEGORIES
+from sp_drake.shipped import shipped_model_dir
 
-# The shipped model: <repo>/models/sp_default (next to the package folder).
-DEFAULT_MODEL = Path(__file__).resolve().parents[2] / "models" / "sp_default"
+DEFAULT_MODEL = shipped_model_dir(missing_ok=True)
 
 
 class SemanticPlacer:
@@ -50,27 +49,32 @@ class SemanticPlacer:
         return {"name": self.name, "checkpoint": self.source, "bf16": self.bf16,
                 **asdict(self.model.config)}
 
+    @property
+    def open_vocabulary(self) -> bool:
+        """Whether any object name works, not only the trained categories and aliases."""
+        return self.model.text.kind == "sentence"
+
     def predict(self, image: np.ndarray, category: str, **context) -> np.ndarray:
-        """float32 H x W probabilities for `category` on `image` (H x W x 3 uint8 RGB);
-        the SP-method interface (context such as depth is not used)."""
+        """float32 H x W probabilities for the object named `category` on `image` (H x W x 3
+        uint8 RGB); the SP-method interface (context such as depth is not used)."""
         return self.predict_batch([image], [category])[0]
 
     def predict_batch(self, images, categories) -> list[np.ndarray]:
-        """One probability map per (image, category) pair; images may differ in size."""
+        """One probability map per (image, object name) pair; images may differ in size."""
         if len(images) != len(categories):
             raise SPError(f"{len(images)} images but {len(categories)} categories")
-        checked = [check_inputs(im, c) for im, c in zip(images, categories)]
+        images = [_checked_image(im) for im in images]
+        conditions = self.model.text.encode(categories)
         out = []
-        for start in range(0, len(checked), self.batch_size):
-            chunk = checked[start:start + self.batch_size]
-            x = torch.stack([self._to_input(im) for im, _ in chunk])
-            ids = torch.tensor([OBJECT_CATEGORIES.index(c) for _, c in chunk])
+        for start in range(0, len(images), self.batch_size):
+            chunk = images[start:start + self.batch_size]
+            x = torch.stack([self._to_input(im) for im in chunk])
             if self.bf16:
                 x = x.contiguous(memory_format=torch.channels_last)
             with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16,
                                                  enabled=self.bf16):
-                logits = self.model(x, ids).float()
-            for (im, _), lg in zip(chunk, logits):
+                logits = self.model(x, conditions[start:start + self.batch_size]).float()
+            for im, lg in zip(chunk, logits):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
                                    align_corners=False)
                 out.append(torch.sigmoid(lg[0, 0]).numpy().astype(np.float32))
@@ -84,3 +88,11 @@ class SemanticPlacer:
             x = F.interpolate(x, size=size, mode="bilinear", align_corners=False,
                               antialias=True)
         return x[0]
+
+
+def _checked_image(image) -> np.ndarray:
+    """`image` as H x W x 3 uint8 RGB, or an ImageError."""
+    image = np.asarray(image)
+    if image.ndim != 3 or image.shape[2] != 3 or image.dtype != np.uint8:
+        raise ImageError(f"image: expected H x W x 3 uint8 RGB, got {image.dtype} {image.shape}")
+    return image
