@@ -1,12 +1,19 @@
 """CLIP-UNet (paper "Learning Object Placement Affordance"; shapes of the official code),
 its typed configuration, and its saved form (safetensors weights + JSON config).
 
-Decoder, widths for clip-rn50 (the resnet encoders scale them by `decoder_scale`, 1/4):
-3x3 conv 2048->1024 + ReLU; before each of the first three Up blocks the text embedding is
-projected (Linear) to the current width (1024, 512, 256), tiled over H x W and multiplied in;
-Up = bilinear x2, pad, concat [skip, x], two 3x3 conv+BN+ReLU (2048->512 with layer3,
-1024->256 with layer2, 512->128 with layer1); three bottleneck stages (64, 32, 16 ch) each
-followed by x2 upsampling; 1x1 conv to one channel; bilinear resize to the input size.
+Decoder, widths for clip-rn50: 3x3 conv 2048->1024 + ReLU; before each of the first three
+Up blocks the text embedding is projected (Linear) to the current width (1024, 512, 256),
+tiled over H x W and multiplied in; Up = bilinear x2, pad, concat [skip, x], two 3x3
+conv+BN+ReLU (2048->512 with layer3, 1024->256 with layer2, 512->128 with layer1); three
+bottleneck stages (64, 32, 16 ch) each followed by x2 upsampling; 1x1 conv to one channel;
+bilinear resize to the input size.
+
+For other encoders the widths follow the encoder's channels c1..c4 (/4../32): the first conv
+gives c3, the Up blocks give c2, c1 and c1 / 2 (the width of the skip met next), the
+bottleneck stages halve from there; no width below MIN_WIDTHS (so the narrow EfficientNet
+skips still get a usable head). This is exactly the official shape for clip-rn50 and a
+quarter of it for the resnets; for efficientnet-lite2 (24, 48, 120, 352) it is 120; 48, 32,
+32; 16, 8, 4. A nonzero `decoder_scale` instead scales the official widths.
 """
 
 import json
@@ -30,24 +37,35 @@ log = logging.getLogger(__name__)
 FORMAT = "sp_drake.clip_unet"
 WEIGHTS_FILE = "model.safetensors"
 CONFIG_FILE = "config.json"
+# Decoder widths (first conv, three Up blocks, three bottleneck stages): the official code's,
+# and the least any encoder's channels give.
+OFFICIAL_WIDTHS = (1024, 512, 256, 128, 64, 32, 16)
+MIN_WIDTHS = (32, 32, 32, 32, 16, 8, 4)
 
 
 @dataclass
 class ModelConfig:
     """Everything that defines a CLIP-UNet; saved beside its weights."""
 
-    encoder: str = "resnet18"  # clip-rn50 | resnet18 | resnet34
+    encoder: str = "resnet18"  # clip-rn50 | resnet18 | resnet34 | efficientnet-lite0/2
     text_encoder: str = "learned"  # clip | sentence | learned
     prompt: str = "a photo of a {}"  # template for the clip / sentence text encoders
     input_size: tuple[int, int] = (240, 320)  # (H, W) the network sees
     learned_text_dim: int = 256
     decoder_scale: float = 0.0  # decoder widths relative to the official; 0: encoder's own
+    encoder_trainable_stages: int = 0  # efficientnet-lite: fine-tune its last N of 4 stages
     bn_drift: bool = False  # clip-rn50 only: let frozen BN statistics drift (official code)
     clip_weights: str = ""  # local CLIP RN50 checkpoint (clip-rn50 encoder / clip text)
     clip_random_init: bool = False  # tests only: CLIP towers with random weights
 
-    def scale(self) -> float:
-        return self.decoder_scale or ENCODER_CHANNELS[self.encoder][3] / 2048
+    def decoder_widths(self) -> tuple[int, ...]:
+        """Widths of the first conv, the three Up blocks and the three bottleneck stages."""
+        if self.decoder_scale:
+            return tuple(max(1, round(c * self.decoder_scale)) for c in OFFICIAL_WIDTHS)
+        c1, c2, c3, _ = ENCODER_CHANNELS[self.encoder]
+        up3 = c1 // 2
+        return tuple(max(w, m) for w, m in
+                     zip((c3, c2, c1, up3, up3 // 2, up3 // 4, up3 // 8), MIN_WIDTHS))
 
     @classmethod
     def from_dict(cls, data: dict) -> "ModelConfig":
@@ -102,8 +120,9 @@ def _stage(cin: int, cout: int) -> nn.Sequential:
 class CLIPUNet(nn.Module):
     """(image B x 3 x H x W in [0, 1], category ids B) -> placement logits B x 1 x H x W.
 
-    `pretrained=False` skips reading CLIP weights / text models (the frozen parts start
-    random or zero): for a model whose full state is loaded from a checkpoint next."""
+    `pretrained=False` skips reading CLIP / EfficientNet-Lite weights and text models (the
+    frozen parts start random or zero): for a model whose full state is loaded from a
+    checkpoint next, which therefore needs no weights package."""
 
     def __init__(self, config: ModelConfig, *, pretrained: bool = True):
         super().__init__()
@@ -111,24 +130,22 @@ class CLIPUNet(nn.Module):
         random_clip = config.clip_random_init or not pretrained
         self.encoder = build_encoder(config.encoder, clip_weights="" if random_clip
                                      else config.clip_weights,
-                                     clip_random_init=random_clip, bn_drift=config.bn_drift)
+                                     clip_random_init=random_clip, bn_drift=config.bn_drift,
+                                     pretrained=pretrained,
+                                     trainable_stages=config.encoder_trainable_stages)
         self.text = CategoryText(config.text_encoder, prompt=config.prompt,
                                  learned_dim=config.learned_text_dim,
                                  clip_weights=config.clip_weights,
                                  clip_random_init=config.clip_random_init,
                                  pretrained=pretrained)
         c1, c2, c3, c4 = self.encoder.channels
-        s = config.scale()
-
-        def w(c: int) -> int:
-            return max(1, round(c * s))
-        self.conv1 = nn.Sequential(nn.Conv2d(c4, w(1024), 3, padding=1, bias=False),
+        w0, w1, w2, w3, h1, h2, h3 = config.decoder_widths()
+        self.conv1 = nn.Sequential(nn.Conv2d(c4, w0, 3, padding=1, bias=False),
                                    nn.ReLU(inplace=True))
-        self.text_proj = nn.ModuleList([nn.Linear(self.text.dim, w(c)) for c in (1024, 512, 256)])
-        self.ups = nn.ModuleList([Up(c3 + w(1024), w(512)), Up(c2 + w(512), w(256)),
-                                  Up(c1 + w(256), w(128))])
-        self.head = nn.Sequential(_stage(w(128), w(64)), _stage(w(64), w(32)),
-                                  _stage(w(32), w(16)), nn.Conv2d(w(16), 1, 1))
+        self.text_proj = nn.ModuleList([nn.Linear(self.text.dim, w) for w in (w0, w1, w2)])
+        self.ups = nn.ModuleList([Up(c3 + w0, w1), Up(c2 + w1, w2), Up(c1 + w2, w3)])
+        self.head = nn.Sequential(_stage(w3, h1), _stage(h1, h2), _stage(h2, h3),
+                                  nn.Conv2d(h3, 1, 1))
 
     def forward(self, image: torch.Tensor, category_ids: torch.Tensor) -> torch.Tensor:
         feats = self.encoder(image)
