@@ -1,9 +1,9 @@
 """Render throughput: colour + depth + label frames per second in a sampled living room
 with the Stretch in view, at 640x480 and 320x240 (world camera), for the upright 360x640
 head camera, and for the same 640x480 view without the robot (its cost, as a ratio).
-The 320x240 view is also rendered in the version 1 look (`classic_look`: flat colours,
-default shapes, sun + headlight), the two looks taking turns frame by frame, for the cost
-of textures, shape variants and indoor lights as a ratio measured in one run.
+The 320x240 view is also rendered in the version 1 look (`classic_look`: flat colours, sun
++ headlight, the same shapes), the two looks taking turns frame by frame, for the cost of
+textures and indoor lights as a ratio measured in one run.
 Writes benchmarks/results/render.json.
 
     .venv/bin/python benchmarks/render.py [--frames 30]

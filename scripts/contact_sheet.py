@@ -3,8 +3,8 @@ room type, so the variety of the world is seen at a glance.
 
     .venv/bin/python scripts/contact_sheet.py [--seeds 12] [--classic] --out docs/images/contact_sheet.png
 
-`--classic` renders the same scenes with the look of version 1 scenes (flat colours,
-default shapes, sun + headlight).
+`--classic` renders the same scenes with the look of version 1 scenes (flat colours, sun +
+headlight; same shapes).
 """
 
 import argparse

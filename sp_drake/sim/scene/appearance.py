@@ -81,10 +81,10 @@ def draw_object_look(rng, category: str) -> Look:
 
 
 def classic_look(spec):
-    """A copy of scene `spec` with the look of version 1 scenes: flat colours, each kind's
-    default shape, the sun + headlight (for comparisons of cost and of what a model sees).
-    Sizes and poses are kept, so the layout is the same."""
-    flat = {"variant": "", "material": FLAT, "accent_material": FLAT}
+    """A copy of scene `spec` with the look of version 1 scenes: flat colours and the sun +
+    headlight (for comparisons of cost and of what a model sees). Shapes, sizes and poses
+    are kept (objects rest on their variant's surfaces), so the layout is the same."""
+    flat = {"material": FLAT, "accent_material": FLAT}
     return replace(
         spec,
         room=replace(spec.room, floor_material=FLAT, wall_material=FLAT),

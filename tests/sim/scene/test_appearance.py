@@ -50,7 +50,9 @@ def test_classic_look_keeps_the_layout_and_drops_the_appearance():
     scene = sample_scene(5, "kitchen")
     old = classic_look(scene)
     assert old.lighting.lights == [] and old.room.floor_material == FLAT
-    assert all(p.material == FLAT and p.variant == "" for p in old.furniture + old.objects)
+    assert all(p.material == p.accent_material == FLAT for p in old.furniture + old.objects)
+    assert [p.variant for p in old.furniture] == [p.variant for p in scene.furniture]
+    SceneRenderer(old, camera=CameraSpec(width=16, height=12))  # still a resting scene
     assert [(f.xy, f.size) for f in old.furniture] == [(f.xy, f.size) for f in scene.furniture]
     assert [(o.xyz, o.size) for o in old.objects] == [(o.xyz, o.size) for o in scene.objects]
 
