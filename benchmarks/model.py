@@ -2,14 +2,21 @@
 same run (medians over timed calls after warm-up):
 - inference ms per image at 224x224 and 480x640, batch 1 and 8, for the clip-rn50 encoder
   (random weights: speed does not depend on them) and the shipped resnet18 encoder;
-- training images/s of the shipped architecture at its 128x160 input and at 240x320.
+- training images/s of the shipped architecture at its 128x160 input and at 240x320;
+- the next recipe's training step (batch dice + positive-weighted BCE) at 192x256, batch 16:
+  images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
+  (frozen: no autograd through it, BatchNorm in eval), skipped with a note where that
+  encoder is not there. Model steps only: the data path is timed apart (augmentation ms per
+  image at 192x256), since the loop runs it in the same process (num_workers 0).
 Writes benchmarks/results/model.json.
 
-    .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4]
+    .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]
+        [--parts inference training recipe_training]
 """
 
 import argparse
 import json
+import os
 import statistics
 import sys
 import time
@@ -20,19 +27,25 @@ import torch
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
 
+from sp_drake.data.augment import augment  # noqa: E402
 from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig, cpu_has_bf16  # noqa: E402
+from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
 from sp_drake.training import dice_loss  # noqa: E402
+from sp_drake.training_losses import placement_loss  # noqa: E402
 
 INFER_SIZES = ((224, 224), (480, 640))
 TRAIN_SIZES = ((128, 160), (240, 320))
 ENCODERS = ("clip-rn50", "resnet18")
+RECIPE_SIZE, RECIPE_BATCH = (192, 256), 16
+RECIPE_ENCODERS = ("resnet18", "efficientnet-lite2")
 WARMUP = 1
 
 
 def _model(size, bf16: bool, encoder: str = "resnet18") -> CLIPUNet:
+    """Random weights throughout (speed does not depend on them; no weights file read)."""
     torch.manual_seed(0)
     model = CLIPUNet(ModelConfig(encoder=encoder, text_encoder="learned", input_size=size,
-                                 clip_random_init=encoder == "clip-rn50"))
+                                 clip_random_init=encoder == "clip-rn50"), pretrained=False)
     return model.to(memory_format=torch.channels_last) if bf16 else model
 
 
@@ -41,9 +54,12 @@ def _input(batch: int, size, bf16: bool) -> torch.Tensor:
     return x.contiguous(memory_format=torch.channels_last) if bf16 else x
 
 
-def train_step_seconds(size, bf16: bool, batch: int, steps: int) -> list[float]:
-    model = _model(size, bf16).train()
-    opt = torch.optim.AdamW(model.parameters(), lr=1e-4, foreach=True)
+def train_step_seconds(size, bf16: bool, batch: int, steps: int, encoder: str = "resnet18",
+                       recipe: bool = False) -> list[float]:
+    """Seconds per optimiser step; `recipe`: the batch dice + pos-weighted BCE loss."""
+    model = _model(size, bf16, encoder).train()
+    opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=1e-4,
+                            foreach=True)
     x, ids = _input(batch, size, bf16), torch.arange(batch) % 9
     target = (torch.rand(batch, 1, *size) > 0.7).float()
     times = []
@@ -51,10 +67,23 @@ def train_step_seconds(size, bf16: bool, batch: int, steps: int) -> list[float]:
         t0 = time.perf_counter()
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             logits = model(x, ids)
-        loss = dice_loss(logits, target)
+        loss = (placement_loss(logits, target, dice="batch", bce_weight=1.0, bce_pos_weight=5.0)
+                if recipe else dice_loss(logits, target))
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
+        times.append(time.perf_counter() - t0)
+    return times[WARMUP:]
+
+
+def augment_seconds(size, images: int) -> list[float]:
+    """Seconds to augment one training image and its target (the loop's data path)."""
+    g = torch.Generator().manual_seed(0)
+    image, maps = torch.rand(3, *size), {"target": torch.zeros(*size, dtype=torch.uint8)}
+    times = []
+    for _ in range(WARMUP + images):
+        t0 = time.perf_counter()
+        augment(image, maps, g)
         times.append(time.perf_counter() - t0)
     return times[WARMUP:]
 
@@ -72,16 +101,8 @@ def inference_seconds(size, bf16: bool, frames: int, encoder: str, batch: int) -
     return times[WARMUP:]
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=4)
-    parser.add_argument("--frames", type=int, default=4)
-    parser.add_argument("--batch", type=int, default=8, help="training batch size")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "model.json"))
-    args = parser.parse_args()
-
-    modes = ("fp32", "bf16") if cpu_has_bf16() else ("fp32",)
-    inference, training = [], []
+def measure_inference(args, modes) -> list[dict]:
+    rows = []
     for encoder in ENCODERS:
         for size in INFER_SIZES:
             for batch in (1, 8):
@@ -89,22 +110,81 @@ def main() -> None:
                     t = inference_seconds(size, mode == "bf16", args.frames, encoder, batch)
                     row = {"encoder": encoder, "size": list(size), "batch": batch,
                            "precision": mode, "ms_per_image": round(1e3 * statistics.median(t), 1)}
-                    inference.append(row)
+                    rows.append(row)
                     print(f"infer {encoder:9s} {size[0]}x{size[1]} batch {batch} {mode}: "
                           f"{row['ms_per_image']:7.1f} ms/image")
+    return rows
+
+
+def measure_training(args, modes) -> list[dict]:
+    rows = []
     for size in TRAIN_SIZES:
         for mode in modes:
             t = train_step_seconds(size, mode == "bf16", args.batch, args.steps)
             row = {"encoder": "resnet18", "size": list(size), "batch": args.batch,
                    "precision": mode, "images_per_s": round(args.batch / statistics.median(t), 1)}
-            training.append(row)
+            rows.append(row)
             print(f"train resnet18 {size[0]}x{size[1]} batch {args.batch} {mode}: "
                   f"{row['images_per_s']:6.1f} images/s")
+    return rows
+
+
+def measure_recipe(args, modes) -> dict:
+    rows, notes = [], []
+    for encoder in RECIPE_ENCODERS:
+        if encoder not in ENCODER_CHANNELS:
+            notes.append(f"encoder {encoder} not available: its rows are skipped")
+            print(notes[-1])
+            continue
+        for mode in modes:
+            t = train_step_seconds(RECIPE_SIZE, mode == "bf16", RECIPE_BATCH, args.recipe_steps,
+                                   encoder, recipe=True)
+            step = statistics.median(t)
+            row = {"encoder": encoder, "encoder_frozen": encoder != "resnet18",
+                   "size": list(RECIPE_SIZE), "batch": RECIPE_BATCH, "precision": mode,
+                   "channels_last": mode == "bf16", "median_step_s": round(step, 3),
+                   "images_per_s": round(RECIPE_BATCH / step, 1)}
+            rows.append(row)
+            print(f"recipe {encoder:18s} {RECIPE_SIZE[0]}x{RECIPE_SIZE[1]} batch {RECIPE_BATCH} "
+                  f"{mode}: {row['images_per_s']:6.1f} images/s ({step:.2f} s/step)")
+    aug = round(1e3 * statistics.median(augment_seconds(RECIPE_SIZE, 2 * args.recipe_steps)), 1)
+    print(f"augment {RECIPE_SIZE[0]}x{RECIPE_SIZE[1]}: {aug} ms/image")
+    return {"rows": rows, "augment_ms_per_image": aug, "notes": notes}
+
+
+PARTS = {"inference": measure_inference, "training": measure_training,
+         "recipe_training": measure_recipe}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=4)
+    parser.add_argument("--frames", type=int, default=4)
+    parser.add_argument("--batch", type=int, default=8, help="training batch size")
+    parser.add_argument("--recipe-steps", type=int, default=4,
+                        help="timed steps of the 192x256 batch-16 recipe rows")
+    parser.add_argument("--parts", nargs="+", choices=list(PARTS), default=list(PARTS),
+                        help="measure only these; the others are kept from --out as they were")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "model.json"))
+    args = parser.parse_args()
+
+    modes = ("fp32", "bf16") if cpu_has_bf16() else ("fp32",)
     out = Path(args.out)
+    result = json.loads(out.read_text()) if out.exists() and set(args.parts) != set(PARTS) \
+        else {}
+    machines = result.setdefault("machine_by_part", {})
+    for part in PARTS:  # parts kept from an older run keep the machine they ran on
+        if part in result and part not in machines and "machine" in result:
+            machines[part] = result["machine"]
+    result.update({"benchmark": "model", "machine": machine_info(),
+                   "bf16_available": cpu_has_bf16()})
+    load = result.setdefault("load_average", {})
+    for part in args.parts:
+        result[part] = PARTS[part](args, modes)
+        machines[part] = result["machine"]
+        load[part] = [round(v, 2) for v in os.getloadavg()]  # others share these cores
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps({"benchmark": "model", "machine": machine_info(),
-                               "bf16_available": cpu_has_bf16(), "inference": inference,
-                               "training": training}, indent=2) + "\n")
+    out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"wrote {out}")
 
 

@@ -1,4 +1,5 @@
-"""Training CLIP-UNet: soft dice loss, the loop, per-epoch validation and checkpoints.
+"""Training CLIP-UNet: epoch sampling, the loop, per-epoch validation and checkpoints
+(the losses are in `training_losses`, the run's config in `training_config`).
 
 A run folder holds `log.csv` + `log.png` (per-epoch loss and val TrP / RSP / RSR),
 `checkpoints/step-NNNNNNN/` (the last two: model + optimizer state, written atomically) and
@@ -16,13 +17,13 @@ import math
 import shutil
 import sys
 import time
-from dataclasses import asdict, dataclass, field, fields, replace
+from collections.abc import Sequence
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import cv2
 import numpy as np
 import torch
-import torch.nn.functional as F
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save
 from torch.utils.data import DataLoader, Dataset
@@ -34,6 +35,8 @@ from sp_drake.errors import CheckpointError, ConfigError
 from sp_drake.files import atomic_write_bytes, atomic_write_text
 from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, read_model, use_bf16,
                                            write_model)
+from sp_drake.training_config import BALANCE_MODES, TrainConfig
+from sp_drake.training_losses import dice_loss, placement_loss
 from sp_drake.vocabulary import FLOOR_OBJECTS
 
 log = logging.getLogger(__name__)
@@ -41,57 +44,6 @@ log = logging.getLogger(__name__)
 KEEP_CHECKPOINTS = 2
 LOG_FIELDS = ("epoch", "step", "lr", "train_loss", "val_loss", "val_trp", "val_rsp", "val_rsr",
               "val_samples", "seconds")
-
-
-@dataclass
-class TrainConfig:
-    data: str = "data/sp"  # dataset root (train and val splits)
-    out: str = "runs/sp"  # run folder
-    model: ModelConfig = field(default_factory=ModelConfig)
-    init: str = ""  # a saved model to fine-tune from (its model config is used)
-    batch_size: int = 16
-    epochs: int = 10
-    max_steps: int = 0  # stop after this many steps (0: run all epochs); the lr schedule
-    #                     still spans `epochs`, so a stopped run resumes exactly
-    optimizer: str = "adamw"  # adamw | sgd (momentum 0.9)
-    lr: float = 1e-3
-    weight_decay: float = 1e-4
-    schedule: str = "cosine"  # cosine | step (x gamma every step_every steps)
-    warmup_steps: int = 100
-    step_every: int = 1000
-    gamma: float = 0.1
-    grad_clip: float = 1.0  # max gradient norm (0: off)
-    bce_weight: float = 0.0  # loss = dice + bce_weight * BCE
-    # Train only on samples with a visible target: the dice loss of an empty target only
-    # pushes predictions to zero, and where most of a category's samples are empty the
-    # model learns to predict it nowhere.
-    targets_only: bool = False
-    seed: int = 0
-    precision: str = "auto"  # auto (bf16 where the CPU has it) | fp32 | bf16
-    augment: bool = True
-    preload: bool = True  # decode the train split into memory once
-    num_workers: int = 0
-    val_limit: int = 0  # validate on this many evenly spaced val samples (0: all)
-    eval_every: int = 1  # epochs
-
-    @classmethod
-    def from_dict(cls, data: dict) -> "TrainConfig":
-        unknown = set(data) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ConfigError(f"train config: unknown fields {sorted(unknown)}")
-        data = dict(data)
-        if isinstance(data.get("model"), dict):
-            data["model"] = ModelConfig.from_dict(data["model"])
-        return cls(**data)
-
-
-def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
-    """Soft dice loss, per sample over H x W, averaged over the batch. An empty target
-    gives 1 - eps / (sum(p) + eps): it still pushes the prediction to zero."""
-    p = torch.sigmoid(logits.float()).flatten(1)
-    t = target.float().flatten(1)
-    dice = (2 * (p * t).sum(1) + eps) / (p.sum(1) + t.sum(1) + eps)
-    return (1 - dice).mean()
 
 
 def learning_rate(step: int, config: TrainConfig, total_steps: int) -> float:
@@ -108,8 +60,10 @@ def learning_rate(step: int, config: TrainConfig, total_steps: int) -> float:
 
 class InMemorySplit(Dataset):
     """A split decoded once at the model's input size (image uint8), augmented on the fly
-    with SPDataset's seeding: same (seed, epoch, index), same augmentation. Only a split
-    kept for `scoring` holds the instance maps; a train split keeps its target mask."""
+    with SPDataset's seeding: same (seed, epoch, index), same augmentation. An index
+    i + k * len is the k-th repeat of sample i in an epoch (balanced sampling) and gets an
+    augmentation of its own. Only a split kept for `scoring` holds the instance maps; a
+    train split keeps its target mask."""
 
     def __init__(self, source: SPDataset, indices, *, augment: bool, seed: int,
                  scoring: bool = False, progress: bool = False):
@@ -132,7 +86,7 @@ class InMemorySplit(Dataset):
         self.epoch = epoch
 
     def __getitem__(self, index: int) -> dict:
-        s = self.items[index]
+        s = self.items[index % len(self.items)]
         image, target = s["image"].float() / 255, s["target"]
         if self.augment:
             g = torch.Generator().manual_seed(
@@ -275,11 +229,41 @@ def _build_optimizer(model: CLIPUNet, config: TrainConfig):
     raise ConfigError(f"optimizer {config.optimizer!r}: expected adamw or sgd")
 
 
-def _epoch_batches(n: int, batch_size: int, seed: int, epoch: int) -> list[list[int]]:
+def epoch_batches(categories: Sequence[str], batch_size: int, seed: int, epoch: int,
+                  balance: str = "none") -> list[list[int]]:
+    """The full batches of one epoch, a pure function of (seed, epoch): `resume` skips the
+    batches already done. `categories[i]` is sample i's category. An epoch has as many
+    draws as samples; with `balance` "category" they are split equally between the
+    categories, each drawing its samples without replacement and starting over when they
+    run out: draw i + k * n is the k-th repeat of sample i."""
+    n = len(categories)
     g = torch.Generator().manual_seed(
         int(np.random.SeedSequence([seed, epoch, 7]).generate_state(1)[0]))
-    order = torch.randperm(n, generator=g).tolist()
+    if balance == "none":
+        order = torch.randperm(n, generator=g).tolist()
+    elif balance == "category":
+        order = _category_balanced_draws(categories, g)
+    else:
+        raise ConfigError(f"balance {balance!r}: expected one of {', '.join(BALANCE_MODES)}")
     return [order[i:i + batch_size] for i in range(0, n - batch_size + 1, batch_size)]
+
+
+def _category_balanced_draws(categories: Sequence[str], g: torch.Generator) -> list[int]:
+    n = len(categories)
+    groups: dict[str, list[int]] = {}
+    for i, c in enumerate(categories):
+        groups.setdefault(c, []).append(i)
+    names = sorted(groups)
+    quota = [n // len(names)] * len(names)
+    for k in torch.randperm(len(names), generator=g)[:n % len(names)].tolist():
+        quota[k] += 1
+    draws = []
+    for name, q in zip(names, quota):
+        members = groups[name]
+        for repeat in range(math.ceil(q / len(members))):
+            take = torch.randperm(len(members), generator=g)[:q - repeat * len(members)]
+            draws += [members[j] + repeat * n for j in take.tolist()]
+    return [draws[j] for j in torch.randperm(len(draws), generator=g).tolist()]
 
 
 def _write_log(out: Path, history: list[dict]) -> None:
@@ -309,7 +293,9 @@ def _write_log(out: Path, history: list[dict]) -> None:
 
 def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -> Path:
     """Train (or, with `resume`, continue the run in `config.out`); returns the run folder.
-    `config.init` starts from a saved model's weights (fine-tuning, fresh optimiser)."""
+    `config.init` starts from a saved model's weights (fine-tuning, fresh optimiser).
+    A frozen encoder runs without autograd (the encoders do so themselves) and keeps its
+    BatchNorm in eval mode; only the trainable parameters are optimised and clipped."""
     out = Path(config.out)
     bf16 = use_bf16(config.precision)
     progress = progress and sys.stderr.isatty()
@@ -336,6 +322,11 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
         state = {"epoch": 0, "batch": 0, "step": 0, "history": [], "best_trp": -1.0,
                  "loss_sum": 0.0, "loss_count": 0, "seconds": 0.0}
     optimizer = _build_optimizer(model, config)
+    trainable = [p for p in model.parameters() if p.requires_grad]
+    log.info("%s encoder: %d trainable parameters; %d in the whole model",
+             model.config.encoder, sum(p.numel() for p in model.encoder.parameters()
+                                       if p.requires_grad),
+             sum(p.numel() for p in trainable))
     if ckpt is not None:
         optimizer.load_state_dict(extra["optimizer"])
         torch.set_rng_state(extra["torch_rng"])
@@ -357,6 +348,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
     val_set = InMemorySplit(val_src, sorted(set(val_idx)), augment=False, seed=0,
                             scoring=True, progress=progress)
 
+    categories = [r["category"] for r in train_src.records]
     per_epoch = len(train_set) // config.batch_size
     total = per_epoch * config.epochs  # the schedule spans the epochs; max_steps cuts it short
     stop_at = min(total, config.max_steps) if config.max_steps else total
@@ -366,7 +358,10 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
     while not stop and state["epoch"] < config.epochs:
         epoch = state["epoch"]
         train_set.set_epoch(epoch)
-        batches = _epoch_batches(len(train_set), config.batch_size, config.seed, epoch)
+        batches = epoch_batches(categories, config.batch_size, config.seed, epoch,
+                                config.balance)
+        if not config.preload:  # SPDataset: a repeated draw repeats its augmentation
+            batches = [[i % len(train_set) for i in b] for b in batches]
         loader = DataLoader(train_set, batch_sampler=batches[state["batch"]:],
                             num_workers=config.num_workers)
         model.train()
@@ -379,14 +374,14 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
                 image = image.contiguous(memory_format=torch.channels_last)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
                 logits = model(image, batch["category_id"])
-            loss = dice_loss(logits, batch["target"][:, None])
-            if config.bce_weight:
-                loss = loss + config.bce_weight * F.binary_cross_entropy_with_logits(
-                    logits.float(), batch["target"][:, None])
+            loss = placement_loss(logits, batch["target"][:, None], dice=config.dice,
+                                  bce_weight=config.bce_weight,
+                                  bce_pos_weight=config.bce_pos_weight,
+                                  focal_gamma=config.focal_gamma)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             if config.grad_clip:
-                torch.nn.utils.clip_grad_norm_(model.parameters(), config.grad_clip)
+                torch.nn.utils.clip_grad_norm_(trainable, config.grad_clip)
             optimizer.step()
             state["step"] += 1
             state["batch"] += 1

@@ -1,21 +1,25 @@
-"""Training: dice loss, schedule, the loop on a tiny dataset, checkpoints and exact resume."""
+"""Training: losses, config checks, epoch sampling, schedule, the loop on a tiny dataset,
+checkpoints and exact resume, the frozen encoder."""
 
 import csv
 import json
 import math
 import shutil
+from collections import Counter
 from dataclasses import replace
 
+import numpy as np
 import pytest
 import torch
 from safetensors.torch import load_file
 
+from sp_drake.cli import main as cli_main
+from sp_drake.errors import CheckpointError, ConfigError
 from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig
-from sp_drake.errors import CheckpointError
 from sp_drake.perception.placer import SemanticPlacer
-from sp_drake.training import (TrainConfig, dice_loss, latest_checkpoint, learning_rate,
-                               train)
-from tests.conftest import tiny_config
+from sp_drake.training import (TrainConfig, dice_loss, epoch_batches, latest_checkpoint,
+                               learning_rate, train)
+from sp_drake.training_losses import bce_loss, placement_loss
 
 MODEL = ModelConfig(encoder="resnet18", text_encoder="learned", input_size=(48, 64))
 
@@ -47,6 +51,94 @@ def test_dice_loss_hand_cases():
     both = dice_loss(torch.stack([(t[0] * 2 - 1) * big, (1 - 2 * t[0]) * big]),
                      torch.cat([t, t]))
     assert float(both) == pytest.approx(8 / 17, abs=1e-5)
+
+
+def test_batch_dice_does_not_reward_predicting_nothing_beside_an_empty_target():
+    big = 30.0
+    t = torch.zeros(2, 4, 4)
+    t[0, :2, :2] = 1  # sample 1 has no visible target
+    nothing = -big * torch.ones(2, 4, 4)
+    # per sample, the empty one scores perfectly: predicting nothing costs only half
+    assert float(dice_loss(nothing, t)) == pytest.approx(0.5 * (1 - 1 / 5), abs=1e-5)
+    # over the batch, predicting nothing is as bad as it gets on the visible target
+    assert float(dice_loss(nothing, t, mode="batch")) == pytest.approx(1 - 1 / 5, abs=1e-5)
+    found = (t * 2 - 1) * big
+    assert float(dice_loss(found, t, mode="batch")) == pytest.approx(0.0, abs=1e-6)
+    # a batch dice is one dice over all pixels, not the mean of per-sample dice
+    t[1, 0, 0] = 1
+    half = torch.zeros(2, 4, 4)
+    assert float(dice_loss(half, t, mode="batch")) == pytest.approx(1 - 6 / 22)
+    assert float(dice_loss(half, t)) != pytest.approx(float(dice_loss(half, t, mode="batch")))
+    with pytest.raises(ValueError, match="dice mode"):
+        dice_loss(half, t, mode="pixel")
+
+
+def test_pos_weighted_bce_weights_positives_and_focal_discounts_easy_pixels():
+    logits = torch.tensor([[0.3, -1.2, 2.0, 0.0]])
+    ones, zeros = torch.ones_like(logits), torch.zeros_like(logits)
+    plain = torch.nn.functional.binary_cross_entropy_with_logits
+    assert float(bce_loss(logits, ones)) == pytest.approx(float(plain(logits, ones)))
+    assert float(bce_loss(logits, ones, pos_weight=3.0)) == \
+        pytest.approx(3 * float(plain(logits, ones)))
+    assert float(bce_loss(logits, zeros, pos_weight=3.0)) == \
+        pytest.approx(float(plain(logits, zeros)))
+    easy, hard = torch.tensor([[4.0]]), torch.tensor([[-4.0]])
+    one = torch.ones(1, 1)
+    ratio = lambda x: float(bce_loss(x, one, focal_gamma=2.0) / bce_loss(x, one))  # noqa: E731
+    assert ratio(easy) == pytest.approx((1 - torch.sigmoid(easy).item()) ** 2)
+    assert ratio(easy) < 1e-3 < 0.9 < ratio(hard)
+    # the defaults are today's loss: per-sample dice (+ plain BCE when weighted)
+    target = (torch.rand(2, 1, 6, 6) > 0.5).float()
+    x = torch.randn(2, 1, 6, 6)
+    assert float(placement_loss(x, target, bce_weight=0.5)) == \
+        pytest.approx(float(dice_loss(x, target) + 0.5 * plain(x, target)))
+
+
+@pytest.mark.parametrize("field, value", [("lr", -1), ("batch_size", 0), ("epochs", 0),
+                                          ("dice", "pixel"), ("balance", "class"),
+                                          ("bce_weight", -0.5), ("lr", float("nan")),
+                                          ("batch_size", True), ("lr", "fast"),
+                                          ("precision", "fp16")])
+def test_bad_config_values_name_their_field(field, value):
+    with pytest.raises(ConfigError, match=rf"^train config: {field} "):
+        TrainConfig.from_dict({field: value})
+
+
+def test_config_reads_yaml_numbers_and_rejects_knobs_without_their_term():
+    c = TrainConfig.from_dict({"lr": "1e-3", "bce_weight": 1, "bce_pos_weight": 5,
+                               "focal_gamma": 2})
+    assert c.lr == 1e-3 and isinstance(c.bce_weight, float)
+    assert (c.dice, c.balance, c.bce_pos_weight, c.focal_gamma) == ("sample", "none", 5.0, 2.0)
+    with pytest.raises(ConfigError, match="bce_pos_weight .* bce_weight 0"):
+        TrainConfig(bce_pos_weight=10.0)
+
+
+def test_cli_train_with_a_bad_config_exits_2_with_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("lr: -1\nbatch_size: 16\n")
+    assert cli_main(["train", "--config", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "lr -1" in err[0] and "expected > 0" in err[0]
+
+
+def test_category_balanced_epochs_are_near_equal_and_repeat_per_seed():
+    categories = ["book"] * 40 + ["toaster"] * 5 + ["cushion"] * 2 + ["vase"] * 17
+    n = len(categories)
+    batches = epoch_batches(categories, 8, seed=1, epoch=3, balance="category")
+    draws = [i for b in batches for i in b]
+    assert len(batches) == n // 8 and len(draws) == n
+    counts = Counter(categories[i % n] for i in draws)
+    assert set(counts) == set(categories) and max(counts.values()) - min(counts.values()) <= 1
+    assert len(set(draws)) == n  # a repeated sample is a distinct draw (its own augmentation)
+    toasters = Counter(i % n for i in draws if categories[i % n] == "toaster")
+    assert sorted(toasters) == list(range(40, 45)) and set(toasters.values()) <= {3, 4}
+    assert batches == epoch_batches(categories, 8, seed=1, epoch=3, balance="category")
+    assert batches != epoch_batches(categories, 8, seed=1, epoch=4, balance="category")
+    # no balancing: every sample once, in the same order as before balancing existed
+    g = torch.Generator().manual_seed(
+        int(np.random.SeedSequence([1, 3, 7]).generate_state(1)[0]))
+    order = torch.randperm(n, generator=g).tolist()
+    assert epoch_batches(categories, 8, 1, 3) == [order[i:i + 8] for i in range(0, n, 8)]
 
 
 def test_learning_rate_warms_up_then_follows_the_schedule():
@@ -87,6 +179,18 @@ def run(tiny_data, tmp_path_factory):
     return train(_config(tiny_data, tmp_path_factory.mktemp("run") / "run"), progress=False)
 
 
+# The new recipe: frozen pretrained encoder, category-balanced epochs, batch dice and a
+# positive-weighted focal BCE.
+RECIPE = dict(model=replace(MODEL, encoder="efficientnet-lite0"), balance="category",
+              dice="batch", bce_weight=0.5, bce_pos_weight=4.0, focal_gamma=1.0)
+
+
+@pytest.fixture(scope="module")
+def recipe_run(tiny_data, tmp_path_factory):
+    return train(_config(tiny_data, tmp_path_factory.mktemp("recipe") / "run", **RECIPE),
+                 progress=False)
+
+
 def test_training_writes_log_plot_checkpoints_and_a_loadable_best(run, tiny_data, tmp_path):
     out = run
     rows = _history(out)
@@ -108,15 +212,16 @@ def test_training_writes_log_plot_checkpoints_and_a_loadable_best(run, tiny_data
         "input_size"] == [48, 64]
 
 
-def test_resume_continues_exactly(run, tiny_data, tmp_path):
-    full = run
+@pytest.mark.parametrize("reference, recipe", [("run", {}), ("recipe_run", RECIPE)])
+def test_resume_continues_exactly(reference, recipe, request, tiny_data, tmp_path):
+    full = request.getfixturevalue(reference)
     steps_per_epoch = int(_history(full)[0]["step"])
     part = tmp_path / "part"
-    train(_config(tiny_data, part, max_steps=steps_per_epoch), progress=False)
+    train(_config(tiny_data, part, max_steps=steps_per_epoch, **recipe), progress=False)
     assert len(_history(part)) == 1
-    train(_config(tiny_data, part, max_steps=steps_per_epoch + 1), resume=True,
+    train(_config(tiny_data, part, max_steps=steps_per_epoch + 1, **recipe), resume=True,
           progress=False)  # stops mid-epoch
-    train(_config(tiny_data, part), resume=True, progress=False)
+    train(_config(tiny_data, part, **recipe), resume=True, progress=False)
     a, b = load_file(latest_checkpoint(full) / "model.safetensors"), \
         load_file(latest_checkpoint(part) / "model.safetensors")
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
@@ -132,3 +237,27 @@ def test_resume_from_a_corrupt_checkpoint_is_a_clear_error(run, tiny_data, tmp_p
     opt.write_bytes(opt.read_bytes()[:100])
     with pytest.raises(CheckpointError, match="optimiser state"):
         train(_config(tiny_data, out, epochs=3), resume=True, progress=False)
+
+
+def test_a_frozen_encoder_gets_no_gradient_and_keeps_bn_in_eval():
+    torch.manual_seed(0)
+    model = CLIPUNet(replace(MODEL, encoder="efficientnet-lite0"), pretrained=False).train()
+    bns = [m for m in model.encoder.modules() if isinstance(m, torch.nn.BatchNorm2d)]
+    assert bns and not any(m.training for m in bns)
+    assert not any(p.requires_grad for p in model.encoder.parameters())
+    before = {k: v.clone() for k, v in model.encoder.state_dict().items()}
+    feats = model.encoder(torch.rand(2, 3, 48, 64))
+    assert not any(f.requires_grad for f in feats)  # no autograd graph through the encoder
+    dice_loss(model(torch.rand(2, 3, 48, 64), torch.tensor([0, 4])),
+              torch.ones(2, 1, 48, 64)).backward()
+    assert all(p.grad is None for p in model.encoder.parameters())
+    assert all(p.grad is not None for p in model.ups.parameters())
+    after = model.encoder.state_dict()
+    assert all(torch.equal(before[k], after[k]) for k in before)  # BN statistics too
+
+
+def test_training_leaves_a_frozen_encoder_as_loaded(recipe_run):
+    trained = load_file(latest_checkpoint(recipe_run) / "model.safetensors")
+    fresh = CLIPUNet(RECIPE["model"]).encoder.state_dict()
+    assert fresh and all(torch.equal(trained[f"encoder.{k}"], v) for k, v in fresh.items())
+

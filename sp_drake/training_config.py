@@ -1,0 +1,113 @@
+"""`TrainConfig`: the typed configuration of a training run (read from YAML), checked as
+it is built so a bad value fails with its field's name before any data is read. Defaults
+train as the shipped model was trained."""
+
+import math
+from dataclasses import dataclass, field, fields
+
+from sp_drake.errors import ConfigError
+from sp_drake.perception.clip_unet import ModelConfig
+from sp_drake.training_losses import DICE_MODES
+
+BALANCE_MODES = ("none", "category")
+
+
+@dataclass
+class TrainConfig:
+    data: str = "data/sp"  # dataset root (train and val splits)
+    out: str = "runs/sp"  # run folder
+    model: ModelConfig = field(default_factory=ModelConfig)
+    init: str = ""  # a saved model to fine-tune from (its model config is used)
+    batch_size: int = 16
+    epochs: int = 10
+    max_steps: int = 0  # stop after this many steps (0: run all epochs); the lr schedule
+    #                     still spans `epochs`, so a stopped run resumes exactly
+    optimizer: str = "adamw"  # adamw | sgd (momentum 0.9)
+    lr: float = 1e-3
+    weight_decay: float = 1e-4
+    schedule: str = "cosine"  # cosine | step (x gamma every step_every steps)
+    warmup_steps: int = 100
+    step_every: int = 1000
+    gamma: float = 0.1
+    grad_clip: float = 1.0  # max gradient norm (0: off)
+    dice: str = "sample"  # sample (per-sample soft dice) | batch (one dice over the batch)
+    bce_weight: float = 0.0  # loss = dice + bce_weight * BCE
+    bce_pos_weight: float = 1.0  # weight of the BCE's positive pixels (small targets)
+    focal_gamma: float = 0.0  # focal BCE exponent (0: plain BCE)
+    # none: every sample once an epoch; category: an epoch of the same length drawn so every
+    # category is about equally represented (rare ones repeat, common ones are subsampled)
+    balance: str = "none"
+    # Train only on samples with a visible target: the dice loss of an empty target only
+    # pushes predictions to zero, and where most of a category's samples are empty the
+    # model learns to predict it nowhere.
+    targets_only: bool = False
+    seed: int = 0
+    precision: str = "auto"  # auto (bf16 where the CPU has it) | fp32 | bf16
+    augment: bool = True
+    preload: bool = True  # decode the train split into memory once
+    num_workers: int = 0
+    val_limit: int = 0  # validate on this many evenly spaced val samples (0: all)
+    eval_every: int = 1  # epochs
+
+    def __post_init__(self):
+        _check_types(self)
+        _check_values(self)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "TrainConfig":
+        """From YAML: unknown fields are an error; "1e-3" (a string in YAML 1.1) is read as
+        a number where a float is expected."""
+        unknown = set(data) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ConfigError(f"train config: unknown fields {sorted(unknown)}")
+        data = dict(data)
+        if isinstance(data.get("model"), dict):
+            data["model"] = ModelConfig.from_dict(data["model"])
+        for f in fields(cls):
+            if f.type is float and isinstance(data.get(f.name), str):
+                try:
+                    data[f.name] = float(data[f.name])
+                except ValueError:
+                    pass  # _check_types names the field
+        return cls(**data)
+
+
+def _check_types(config: TrainConfig) -> None:
+    """Every field holds its annotated type (an int is taken where a float is expected;
+    a bool is never a number)."""
+    for f in fields(config):
+        value = getattr(config, f.name)
+        number = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if f.type is float and number:
+            setattr(config, f.name, float(value))
+        elif not isinstance(value, f.type) or (f.type is int and not number):
+            raise ConfigError(f"train config: {f.name} {value!r}: expected {f.type.__name__}")
+
+
+def _check_values(c: TrainConfig) -> None:
+    """Each rule names its field, so a bad YAML value fails before any data is read."""
+    rules = [("batch_size", c.batch_size >= 1, ">= 1"), ("epochs", c.epochs >= 1, ">= 1"),
+             ("max_steps", c.max_steps >= 0, ">= 0"), ("lr", c.lr > 0, "> 0"),
+             ("weight_decay", c.weight_decay >= 0, ">= 0"),
+             ("warmup_steps", c.warmup_steps >= 0, ">= 0"),
+             ("step_every", c.step_every >= 1, ">= 1"), ("gamma", c.gamma > 0, "> 0"),
+             ("grad_clip", c.grad_clip >= 0, ">= 0"), ("bce_weight", c.bce_weight >= 0, ">= 0"),
+             ("bce_pos_weight", c.bce_pos_weight > 0, "> 0"),
+             ("focal_gamma", c.focal_gamma >= 0, ">= 0"),
+             ("num_workers", c.num_workers >= 0, ">= 0"), ("val_limit", c.val_limit >= 0, ">= 0"),
+             ("eval_every", c.eval_every >= 1, ">= 1")]
+    choices = [("optimizer", ("adamw", "sgd")), ("schedule", ("cosine", "step")),
+               ("precision", ("auto", "fp32", "bf16")), ("dice", DICE_MODES),
+               ("balance", BALANCE_MODES)]
+    for name, ok, expected in rules:
+        value = getattr(c, name)
+        if not ok or (isinstance(value, float) and not math.isfinite(value)):
+            raise ConfigError(f"train config: {name} {value!r}: expected {expected}")
+    for name, allowed in choices:
+        if getattr(c, name) not in allowed:
+            raise ConfigError(f"train config: {name} {getattr(c, name)!r}: expected one of "
+                              f"{', '.join(allowed)}")
+    for name, neutral in (("bce_pos_weight", 1.0), ("focal_gamma", 0.0)):
+        if getattr(c, name) != neutral and not c.bce_weight:
+            raise ConfigError(f"train config: {name} {getattr(c, name)!r} acts on the BCE "
+                              f"term, which bce_weight 0 turns off")
