@@ -430,7 +430,8 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--lr", type=float)
     tr.add_argument("--seed", type=int)
     tr.add_argument("--size", type=int, nargs=2, metavar=("H", "W"), help="model input size")
-    tr.add_argument("--encoder", choices=["resnet18", "resnet34", "clip-rn50"])
+    tr.add_argument("--encoder", choices=["resnet18", "resnet34", "clip-rn50",
+                                          "efficientnet-lite2", "efficientnet-lite0"])
     tr.add_argument("--text-encoder", dest="text_encoder",
                     choices=["learned", "clip", "sentence"])
     tr.add_argument("--clip-weights", dest="clip_weights",
