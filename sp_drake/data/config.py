@@ -1,12 +1,9 @@
 """The typed configuration of a generated SP dataset (saved in the dataset's root)."""
 
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
-
-from pydrake.common.yaml import yaml_load_typed
-
 from sp_drake.errors import ConfigError
 from sp_drake.sim.render.cameras import CameraSpec
+from sp_drake.typed_yaml import load_typed_yaml
 from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 
@@ -114,11 +111,4 @@ class DatasetConfig:
 
 def load_dataset_config(path) -> DatasetConfig:
     """A DatasetConfig from a YAML file of its fields (missing ones keep their defaults)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-        return yaml_load_typed(schema=DatasetConfig, data=text).check()
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"cannot read dataset config {path}: {e}") from None
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ConfigError(f"{path}: does not match the dataset config schema: {e}") from None
+    return load_typed_yaml(path, DatasetConfig, "dataset config")

@@ -3,9 +3,6 @@ of the explore -> navigate -> place policy (defaults follow the paper's appendix
 HomeRobot's place heuristic where they give a number)."""
 
 from dataclasses import dataclass, field
-from pathlib import Path
-
-from pydrake.common.yaml import yaml_load_typed
 
 from sp_drake.errors import ConfigError
 from sp_drake.perception.semantic_map import MapConfig
@@ -13,6 +10,7 @@ from sp_drake.planning.arm_mpc import MPCConfig
 from sp_drake.planning.base_controller import FollowerConfig
 from sp_drake.planning.base_planner import PlannerConfig
 from sp_drake.sim.render.cameras import CameraSpec
+from sp_drake.typed_yaml import load_typed_yaml
 
 
 @dataclass
@@ -90,11 +88,4 @@ class EspConfig:
 
 def load_esp_config(path) -> EspConfig:
     """An EspConfig from a YAML file of its fields (missing ones keep their defaults)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-        return yaml_load_typed(schema=EspConfig, data=text).check()
-    except (OSError, UnicodeDecodeError) as e:
-        raise ConfigError(f"cannot read eSP config {path}: {e}") from None
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ConfigError(f"{path}: does not match the eSP config schema: {e}") from None
+    return load_typed_yaml(path, EspConfig, "eSP config")
