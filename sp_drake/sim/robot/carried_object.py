@@ -21,6 +21,10 @@ from sp_drake.sim.robot.stretch import Stretch
 from sp_drake.vocabulary import check_object_category
 
 CARRIED_NAME = "carried_object"
+# Where the gripper holds an object of a category, as a fraction of its height from the
+# bottom (default: halfway). A potted plant is held by its pot: its foliage is light and
+# wide, and held halfway up a tall plant hangs too far below the hand to reach a worktop.
+GRIP_HEIGHTS = {"potted plant": 0.2}
 
 
 @dataclass
@@ -45,7 +49,8 @@ class CarriedObjectSpec:
                                  color=list(obj.color), accent=list(obj.accent),
                                  variant=obj.variant, material=obj.material,
                                  accent_material=obj.accent_material,
-                                 texture_seed=obj.texture_seed)
+                                 texture_seed=obj.texture_seed,
+                                 grip_height=GRIP_HEIGHTS.get(obj.category, 0.5))
 
 
 @dataclass(frozen=True)

@@ -58,3 +58,15 @@ def test_carrying_needs_the_robot():
     with pytest.raises(ConfigError, match="robot"):
         build_station(scene, config=StationConfig(with_robot=False,
                                                   carried=CarriedObjectSpec()))
+
+
+def test_a_tall_plant_is_held_by_its_pot_low_enough_to_reach_a_worktop():
+    from sp_drake.sim.scene.scene_spec import ObjectSpec
+
+    plant = ObjectSpec(name="p", category="potted plant", size=[0.2, 0.25, 0.7],
+                       variant="tall leaves", material="ceramic", texture_seed=4)
+    spec = CarriedObjectSpec.like(plant)
+    assert spec.variant == "tall leaves" and spec.material == "ceramic"
+    # its bottom hangs < 0.27 m below the hand, low enough to go onto a 0.9 m worktop
+    assert spec.grip_height * spec.size[2] < 0.27
+    assert CarriedObjectSpec.like(replace(plant, category="vase")).grip_height == 0.5
