@@ -12,9 +12,8 @@ views:
   candidates_per_object: 12
   random_views_per_scene: 6
   views_per_category:
-    alarm clock: 5
+    alarm clock: 7
     toaster: 5
-    book: 3
     vase: 3
     potted plant: 3
     cushion: 3
