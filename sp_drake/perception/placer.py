@@ -3,6 +3,7 @@ object name in, float32 placement probabilities at the image's size out. A model
 sentence text encoder takes any object name; the others take the trained categories and
 their aliases."""
 
+import copy
 from dataclasses import asdict
 
 import numpy as np
@@ -10,6 +11,7 @@ import torch
 import torch.nn.functional as F
 
 from sp_drake.errors import CheckpointError, ImageError, SPError
+from sp_drake.perception.bn_folding import fold_batchnorm
 from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
 from sp_drake.shipped import shipped_model_dir
 
@@ -21,7 +23,9 @@ class SemanticPlacer:
 
     def __init__(self, model: CLIPUNet, *, source: str = "", precision: str = "auto",
                  batch_size: int = 8):
-        self.model = model.eval()
+        # A copy with BatchNorm folded into the convolutions: the same function, faster
+        # (most under bf16); `model` itself is left as it was and may go on training.
+        self.model = fold_batchnorm(copy.deepcopy(model).eval())
         self.source = source
         self.bf16 = use_bf16(precision)
         self.batch_size = batch_size
