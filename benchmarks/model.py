@@ -7,11 +7,14 @@ same run (medians over timed calls after warm-up):
   images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
   (frozen: no autograd through it, BatchNorm in eval), skipped with a note where that
   encoder is not there. Model steps only: the data path is timed apart (augmentation ms per
-  image at 192x256), since the loop runs it in the same process (num_workers 0).
+  image at 192x256), since the loop runs it in the same process (num_workers 0);
+- the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
+  out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
+  input), its BatchNorm folded (as the placer runs) against the unfolded model.
 Writes benchmarks/results/model.json.
 
     .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]
-        [--parts inference training recipe_training]
+        [--parts inference training recipe_training placer]
 """
 
 import argparse
@@ -30,6 +33,7 @@ from machine import machine_info  # noqa: E402
 from sp_drake.data.augment import augment  # noqa: E402
 from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig, cpu_has_bf16  # noqa: E402
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
+from sp_drake.perception.placer import SemanticPlacer  # noqa: E402
 from sp_drake.training import dice_loss  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
 
@@ -38,6 +42,7 @@ TRAIN_SIZES = ((128, 160), (240, 320))
 ENCODERS = ("clip-rn50", "resnet18")
 RECIPE_SIZE, RECIPE_BATCH = (192, 256), 16
 RECIPE_ENCODERS = ("resnet18", "efficientnet-lite2")
+PLACER_FRAME, PLACER_ENCODER, PLACER_INPUT = (240, 320), "efficientnet-lite2", (192, 256)
 WARMUP = 1
 
 
@@ -152,8 +157,44 @@ def measure_recipe(args, modes) -> dict:
     return {"rows": rows, "augment_ms_per_image": aug, "notes": notes}
 
 
+def placer_seconds(placer: SemanticPlacer, frames: int) -> list[float]:
+    image = torch.randint(0, 256, (*PLACER_FRAME, 3), dtype=torch.uint8).numpy()
+    times = []
+    for _ in range(WARMUP + frames):
+        t0 = time.perf_counter()
+        placer.predict(image, "cushion")
+        times.append(time.perf_counter() - t0)
+    return times[WARMUP:]
+
+
+def measure_placer(args, modes) -> list[dict]:
+    """Folded and unfolded timed alternately per precision (the same load for both)."""
+    if PLACER_ENCODER not in ENCODER_CHANNELS:
+        print(f"encoder {PLACER_ENCODER} not available: placer rows skipped")
+        return []
+    rows = []
+    for mode in modes:
+        placer = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER), precision=mode)
+        unfolded = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER), precision=mode)
+        unfolded.model = _model(PLACER_INPUT, mode == "bf16", PLACER_ENCODER).eval().to(
+            unfolded.dtype)
+        times = {"folded": [], "unfolded": []}
+        for _ in range(max(1, args.frames // 4)):
+            times["folded"] += placer_seconds(placer, 4)
+            times["unfolded"] += placer_seconds(unfolded, 4)
+        for kind, t in times.items():
+            row = {"encoder": PLACER_ENCODER, "frame": list(PLACER_FRAME),
+                   "input": list(PLACER_INPUT), "precision": mode, "batchnorm": kind,
+                   "ms_per_frame": round(1e3 * statistics.median(t), 1)}
+            rows.append(row)
+            print(f"placer {PLACER_ENCODER} {PLACER_FRAME[0]}x{PLACER_FRAME[1]} frame "
+                  f"({PLACER_INPUT[0]}x{PLACER_INPUT[1]} input) {mode} {kind}: "
+                  f"{row['ms_per_frame']:6.1f} ms/frame")
+    return rows
+
+
 PARTS = {"inference": measure_inference, "training": measure_training,
-         "recipe_training": measure_recipe}
+         "recipe_training": measure_recipe, "placer": measure_placer}
 
 
 def main() -> None:

@@ -29,8 +29,11 @@ class SemanticPlacer:
         self.source = source
         self.bf16 = use_bf16(precision)
         self.batch_size = batch_size
+        # bf16: weights cast once, not by autocast on every call (frozen weights are not
+        # in autocast's cast cache)
+        self.dtype = torch.bfloat16 if self.bf16 else torch.float32
         if self.bf16:
-            self.model = self.model.to(memory_format=torch.channels_last)
+            self.model = self.model.to(dtype=self.dtype, memory_format=torch.channels_last)
 
     @staticmethod
     def has_default() -> bool:
@@ -69,14 +72,15 @@ class SemanticPlacer:
             raise SPError(f"{len(images)} images but {len(categories)} categories")
         images = [_checked_image(im) for im in images]
         conditions = self.model.text.encode(categories)
+        if conditions.is_floating_point():
+            conditions = conditions.to(self.dtype)
         out = []
         for start in range(0, len(images), self.batch_size):
             chunk = images[start:start + self.batch_size]
-            x = torch.stack([self._to_input(im) for im in chunk])
+            x = torch.stack([self._to_input(im) for im in chunk]).to(self.dtype)
             if self.bf16:
                 x = x.contiguous(memory_format=torch.channels_last)
-            with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16,
-                                                 enabled=self.bf16):
+            with torch.inference_mode():
                 logits = self.model(x, conditions[start:start + self.batch_size]).float()
             for im, lg in zip(chunk, logits):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
