@@ -340,6 +340,64 @@ def _esp_summary(args) -> int:
     return 0
 
 
+def _study_make(args) -> int:
+    from sp_drake.study.make import check_out_folder, check_sizes, write_study
+
+    check_out_folder(args.out)  # before the predictions, which take a while
+    check_sizes(args.images, args.per_participant)
+    progress = not args.quiet and sys.stderr.isatty()
+    if args.reports:
+        from sp_drake.study.reports import images_from_reports
+
+        images, methods, sources = images_from_reports(args.reports, images=args.images,
+                                                       seed=args.seed, data=args.data,
+                                                       progress=progress)
+    else:
+        from sp_drake.study.photos import images_from_photos
+
+        if not args.methods:
+            raise ConfigError("study make --images-dir needs --methods (e.g. clip-unet,center)")
+        images, methods, sources = images_from_photos(
+            args.images_dir, methods=[m.strip() for m in args.methods.split(",")],
+            images=args.images, seed=args.seed, objects=args.objects,
+            checkpoint=args.checkpoint, progress=progress)
+    study = write_study(images, args.out, methods=methods, sources=sources,
+                        per_participant=args.per_participant, seed=args.seed)
+    print(f"wrote a study of {len(study.items)} images x {len(methods)} methods "
+          f"({', '.join(methods)}) to {args.out}; {study.per_participant} per participant")
+    for label, source in sources["methods"].items():
+        if source.get("score_mismatches"):
+            print(f"  warning: {label}: {source['score_mismatches']} re-predicted masks score "
+                  "differently from its report (the method changed since)")
+    return 0
+
+
+def _study_serve(args) -> int:
+    from sp_drake.study.server import StudyServer
+
+    server = StudyServer(args.study, host=args.host, port=args.port)
+    print(f"study {args.study}: participants open {server.url}/", flush=True)
+    print(f"admin view (keep private): {server.url}/admin?token={server.token}", flush=True)
+    print("Ctrl-C stops the server; every acknowledged answer is already on disk.", flush=True)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.server.server_close()
+    return 0
+
+
+def _study_results(args) -> int:
+    from sp_drake.study.results import write_results
+
+    written = write_results(args.study, args.out, seed=args.seed,
+                            n_resamples=args.resamples)
+    print(written["paths"]["markdown"].read_text(), end="")
+    print("wrote " + ", ".join(str(p) for p in written["paths"].values()))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sp-drake", description=__doc__)
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages")
@@ -492,6 +550,7 @@ def build_parser() -> argparse.ArgumentParser:
     ib.add_argument("--quiet", action="store_true", help="no progress bar")
     ib.set_defaults(func=_inpaint_build)
     _add_esp(sub)
+    _add_study(sub)
     return parser
 
 
@@ -531,6 +590,46 @@ def _add_esp(sub) -> None:
     summary = esp.add_parser("summary", help="the tables of a (partial) run folder")
     summary.add_argument("--out", type=Path, required=True)
     summary.set_defaults(func=_esp_summary)
+
+
+def _add_study(sub) -> None:
+    from sp_drake.study import DEFAULT_HOST, DEFAULT_PORT
+
+    study = sub.add_parser("study", help="human-preference study: people rank the SP masks "
+                           "of several methods").add_subparsers(dest="study_command",
+                                                                required=True)
+    mk = study.add_parser("make", help="build a study folder from reports or plain photos")
+    src = mk.add_mutually_exclusive_group(required=True)
+    src.add_argument("--reports", nargs="+", metavar="REPORT_DIR",
+                     help="eval reports over the same split (masks are predicted again)")
+    src.add_argument("--images-dir", dest="images_dir",
+                     help="a folder of photos without ground truth (needs --methods)")
+    mk.add_argument("--methods", help="--images-dir: comma-separated methods, e.g. "
+                                      "clip-unet,center,random")
+    mk.add_argument("--objects", nargs="+", default=None,
+                    help="--images-dir: object names paired with every photo (default: "
+                         "the nine categories)")
+    mk.add_argument("--checkpoint", help="--images-dir: clip-unet model folder")
+    mk.add_argument("--data", help="--reports: the dataset root, if it moved since eval")
+    mk.add_argument("--images", type=int, default=400)
+    mk.add_argument("--per-participant", dest="per_participant", type=int, default=20)
+    mk.add_argument("--seed", type=int, default=0)
+    mk.add_argument("--out", required=True, help="a new (or empty) folder")
+    mk.add_argument("--quiet", action="store_true", help="no progress bar")
+    mk.set_defaults(func=_study_make)
+    sv = study.add_parser("serve", help="serve a study to participants (prints the admin "
+                                        "token)")
+    sv.add_argument("study")
+    sv.add_argument("--host", default=DEFAULT_HOST,
+                    help="address to bind (default loopback; 0.0.0.0 for a lab network)")
+    sv.add_argument("--port", type=int, default=DEFAULT_PORT)
+    sv.set_defaults(func=_study_serve)
+    rs = study.add_parser("results", help="the HP figures, chart, table and CSV of a study")
+    rs.add_argument("study")
+    rs.add_argument("--out", help="folder for the results (default: STUDY/results)")
+    rs.add_argument("--seed", type=int, default=0)
+    rs.add_argument("--resamples", type=int, default=1000)
+    rs.set_defaults(func=_study_results)
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,50 @@
+"""Small studies made from synthetic images, and a real study server on a free port."""
+
+import threading
+
+import numpy as np
+import pytest
+
+from sp_drake.study.make import StudyImage, write_study
+from sp_drake.study.server import StudyServer
+
+# Labels that would be easy to spot in a page if they leaked.
+METHODS = ["methodalpha", "methodbeta", "methodgamma"]
+
+
+def synthetic_images(n: int, size=(24, 32)) -> list[StudyImage]:
+    """`n` tiny images; each method's mask is a different band, so overlays differ."""
+    rng = np.random.default_rng(0)
+    h, w = size
+    images = []
+    for i in range(n):
+        rgb = rng.integers(0, 255, (h, w, 3), dtype=np.uint8)
+        masks = {}
+        for j, m in enumerate(METHODS):
+            mask = np.zeros((h, w), bool)
+            mask[j * h // 3:(j + 1) * h // 3] = True
+            masks[m] = mask
+        images.append(StudyImage(f"sample-{i}", "cushion", rgb, masks))
+    return images
+
+
+def make_tiny_study(root, *, images: int = 6, per_participant: int = 3, seed: int = 0):
+    return write_study(synthetic_images(images), root, methods=list(METHODS),
+                       sources={"from": "test", "methods": {m: {} for m in METHODS}},
+                       per_participant=per_participant, seed=seed)
+
+
+@pytest.fixture
+def tiny_study(tmp_path):
+    return make_tiny_study(tmp_path / "study")
+
+
+@pytest.fixture
+def server(tiny_study):
+    """The study served on 127.0.0.1 on a free port, in a thread of this process."""
+    srv = StudyServer(tiny_study.root, port=0)
+    thread = threading.Thread(target=srv.serve_forever, daemon=True)
+    thread.start()
+    yield srv
+    srv.shutdown()
+    thread.join(timeout=5)
