@@ -31,7 +31,7 @@ button.action { font-size: 1.05em; padding: 0.4em 1em; margin-right: 0.5em; }
 _HEAD = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>Where could it go?</title>
 <meta name="viewport" content="width=device-width, initial-scale=1">
-<style>{{ style }}</style></head><body>
+<style>{{ style | safe }}</style></head><body>
 """
 
 INTRO = _HEAD + """

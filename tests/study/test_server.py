@@ -33,6 +33,7 @@ def test_a_participant_ranks_their_items_and_is_done(server, tiny_study):
         assert status == 200 and reply == {"stored": True, "next": f"/p/{pid}"}
     status, _, html = request(f"{server.url}/p/{pid}")
     assert status == 200 and 'id="done"' in html
+    assert '.cand[aria-pressed="true"]' in html and ".progress > div" in html  # CSS unescaped
     answers = stored(tiny_study)
     assert [(a.item, a.ranking) for a in answers] == [(i, ("C", "A", "B")) for i in items]
 
