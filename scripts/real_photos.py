@@ -4,7 +4,7 @@ with the share of the image marked. Each photo is centre-cropped to the 4:3 land
 the model was trained on and resized to 320x240, so nothing is stretched.
 
     .venv/bin/python scripts/real_photos.py --images photos/ [--objects cushion vase ...]
-        [--checkpoint runs/sp_default/best] --out docs/images/real_photos.png
+        [--checkpoint runs/sp_default/best] [--scale 0.5] --out docs/images/real_photos.png
 
 Also writes OUT with the suffix .json: the marked share per photo and object.
 """
@@ -48,6 +48,7 @@ def main() -> None:
     parser.add_argument("--images", required=True, help="folder of photos (jpg, png)")
     parser.add_argument("--objects", nargs="+", default=list(DEFAULT_OBJECTS))
     parser.add_argument("--checkpoint", help="a saved model (default: the shipped one)")
+    parser.add_argument("--scale", type=float, default=1.0, help="resize the sheet by this")
     parser.add_argument("--out", required=True, help="PNG to write")
     args = parser.parse_args()
     photos = sorted(p for p in Path(args.images).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
@@ -67,7 +68,10 @@ def main() -> None:
                                    f"{name}: {100 * mask.mean():.1f}%"))
         rows.append(np.concatenate(tiles, axis=1))
     out = Path(args.out)
-    write_png(out, np.concatenate(rows, axis=0))
+    sheet = np.concatenate(rows, axis=0)
+    if args.scale != 1.0:
+        sheet = cv2.resize(sheet, None, fx=args.scale, fy=args.scale, interpolation=cv2.INTER_AREA)
+    write_png(out, sheet)
     atomic_write_text(out.with_suffix(".json"), json.dumps(
         {"checkpoint": placer.source, "objects": args.objects, "marked_share": shares},
         indent=2) + "\n")
