@@ -146,12 +146,22 @@ def test_train_then_predict_on_any_image(tiny_dataset, tmp_path, capsys):
                  "--quiet"]) == 0
 
 
+def test_the_shipped_model_takes_any_object_name(tmp_path):
+    """Its text encoder embeds names by meaning: a name it was not trained on is predicted
+    for, with a note naming the nearest trained category."""
+    cv2.imwrite(str(tmp_path / "OK.png"), np.zeros((16, 16, 3), np.uint8))
+    run = subprocess.run([sys.executable, "-m", "sp_drake.cli", "predict", "--image", "OK.png",
+                          "--object", "sofa pillow", "--out", "o.png"], capture_output=True,
+                         text=True, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    assert "nearest trained category: cushion" in run.stderr
+    assert (tmp_path / "o_prob.npy").is_file()
+
+
 @pytest.mark.parametrize("args, message", [
     (["predict", "--image", "NOPE.jpg", "--object", "vase", "--out", "o.png"], "no such file"),
     (["predict", "--image", "TEXT.jpg", "--object", "vase", "--out", "o.png"],
      "not a readable image"),
-    (["predict", "--image", "TEXT.jpg", "--object", "spaceship", "--out", "o.png"],
-     "unknown object category"),
     (["predict", "--image", "TEXT.jpg", "--object", "vase", "--out", "o.png",
       "--checkpoint", "NOPE"], "checkpoint"),
 ])
