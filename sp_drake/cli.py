@@ -10,10 +10,21 @@ from sp_drake.errors import ConfigError, SPError
 logger = logging.getLogger("sp_drake")
 
 
+def _at_least(args, minimum: int, *names: str) -> None:
+    """Counts given as flags (not config fields: nothing else checks them), e.g. `eval
+    --limit -3`, which would otherwise score a silently empty or shortened list."""
+    for name in names:
+        value = getattr(args, name)
+        if value is not None and value < minimum:
+            flag = "--" + name.replace("_", "-")
+            raise ConfigError(f"{flag} {value}: expected an integer >= {minimum}")
+
+
 def _scene_sample(args) -> int:
     from sp_drake.sim.scene.sampler import sample_scene
     from sp_drake.sim.scene.scene_spec import save_scene
 
+    _at_least(args, 0, "seed")
     scene = sample_scene(args.seed, args.room)
     path = save_scene(scene, args.out)
     counts = {}
@@ -29,9 +40,14 @@ def _render(scene, out: Path, camera_arg: str | None, width: int, height: int):
     from sp_drake.sim.render.cameras import CameraSpec, parse_camera_arg
     from sp_drake.sim.render.render_files import category_dir_name, write_view
     from sp_drake.sim.render.renderer import SceneRenderer
+    from sp_drake.sim.scene.scene_spec import check_inside_room
     from sp_drake.sim.truth.view_ground_truth import default_camera_pose, render_with_ground_truth
 
-    X_WC = parse_camera_arg(camera_arg) if camera_arg else default_camera_pose(scene)
+    if camera_arg:
+        X_WC = parse_camera_arg(camera_arg)
+        check_inside_room(scene, X_WC.translation(), "--camera")
+    else:
+        X_WC = default_camera_pose(scene)
     renderer = SceneRenderer(scene, camera=CameraSpec(width=width, height=height))
     view = render_with_ground_truth(renderer, X_WC)
     names_by_label = {label: name for name, label in renderer.station.scene.labels.items()}
@@ -57,6 +73,7 @@ def _demo(args) -> int:
     from sp_drake.sim.scene.sampler import sample_scene
     from sp_drake.sim.scene.scene_spec import save_scene
 
+    _at_least(args, 0, "seed")
     out = Path(args.out)
     scene = sample_scene(args.seed, "living_room")
     save_scene(scene, out / "scene.yaml")
@@ -79,6 +96,7 @@ def _data_generate(args) -> int:
     from sp_drake.data.config import DatasetConfig, load_dataset_config
     from sp_drake.data.generate import count_table, generate_dataset
 
+    _at_least(args, 1, "workers")
     config = load_dataset_config(args.config) if args.config else DatasetConfig()
     for name in ("seed", "scenes"):
         if getattr(args, name) is not None:
@@ -133,6 +151,8 @@ def _eval(args) -> int:
         return 0
     if not (args.data and args.method and args.out):
         raise ConfigError("eval needs --data, --method and --out (or --compare DIRS)")
+    _at_least(args, 1, "limit")
+    _at_least(args, 0, "seed")
     from sp_drake.data.dataset import SPDataset
     from sp_drake.evaluation import evaluate
     from sp_drake.perception.methods import make_method
@@ -161,29 +181,20 @@ def _eval(args) -> int:
 
 
 def _train(args) -> int:
-    import yaml
+    from dataclasses import replace
 
     from sp_drake.training import TrainConfig, train
+    from sp_drake.training_config import load_train_config
 
-    data = {}
-    if args.config:
-        try:
-            data = yaml.safe_load(Path(args.config).read_text()) or {}
-        except (OSError, yaml.YAMLError) as e:
-            raise ConfigError(f"cannot read train config {args.config}: {e}") from None
-        if not isinstance(data, dict):
-            raise ConfigError(f"{args.config}: expected a mapping of TrainConfig fields")
-    model = dict(data.pop("model", None) or {})
-    for flag, key in (("encoder", "encoder"), ("text_encoder", "text_encoder"),
-                      ("clip_weights", "clip_weights")):
-        if getattr(args, flag) is not None:
-            model[key] = getattr(args, flag)
+    config = load_train_config(args.config) if args.config else TrainConfig()
+    model = {key: getattr(args, key) for key in ("encoder", "text_encoder", "clip_weights")
+             if getattr(args, key) is not None}
     if args.size is not None:
-        model["input_size"] = list(args.size)
-    for flag in ("data", "out", "init", "epochs", "batch_size", "lr", "max_steps", "seed"):
-        if getattr(args, flag) is not None:
-            data[flag] = getattr(args, flag)
-    config = TrainConfig.from_dict({**data, "model": model})
+        model["input_size"] = tuple(args.size)
+    flags = {key: getattr(args, key) for key in ("data", "out", "init", "epochs",
+                                                 "batch_size", "lr", "max_steps", "seed")
+             if getattr(args, key) is not None}
+    config = replace(config, model=replace(config.model, **model), **flags)
     run = train(config, resume=args.resume, progress=not args.quiet)
     print(f"trained: {run} (best model in {run / 'best'}, log in {run / 'log.csv'})")
     return 0
@@ -260,6 +271,7 @@ def _inpaint_build(args) -> int:
     from sp_drake.data.inpaint.config import InpaintConfig
     from sp_drake.data.validate import validate_dataset
 
+    _at_least(args, 1, "workers")
     config = InpaintConfig(seed=args.seed, inpainter=args.inpainter,
                            inpaint_weights=args.inpaint_weights or "", enhance=args.enhance,
                            enhance_weights=args.enhance_weights or "", dilate=args.dilate,
@@ -310,6 +322,8 @@ def _esp_run(args) -> int:
     from sp_drake.esp.episodes import load_episodes
     from sp_drake.esp.summary import write_summary
 
+    _at_least(args, 1, "limit", "workers")
+    _at_least(args, 0, "seed")
     episodes = load_episodes(args.episodes)
     if args.limit is not None:
         episodes.episodes = episodes.episodes[:args.limit]

@@ -42,6 +42,8 @@ from sp_drake.vocabulary import FLOOR_OBJECTS
 log = logging.getLogger(__name__)
 
 KEEP_CHECKPOINTS = 2
+RUN_STATE = ("epoch", "batch", "step", "history", "best_trp", "loss_sum", "loss_count",
+             "seconds")
 LOG_FIELDS = ("epoch", "step", "lr", "train_loss", "val_loss", "val_trp", "val_rsp", "val_rsr",
               "val_samples", "seconds")
 
@@ -309,8 +311,11 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
         if not same and not config.init:
             raise ConfigError(f"resume: the model config differs from {ckpt}'s")
         config = replace(config, model=model.config)
-        state = {k: meta[k] for k in ("epoch", "batch", "step", "history", "best_trp",
-                                      "loss_sum", "loss_count", "seconds")}
+        missing = [k for k in RUN_STATE if k not in meta]
+        if missing:
+            raise CheckpointError(f"checkpoint {ckpt}: config.json lacks the run state "
+                                  f"{missing} (not a training checkpoint)")
+        state = {k: meta[k] for k in RUN_STATE}
         log.info("resuming %s at step %d", ckpt, state["step"])
     elif config.init:
         model, _ = read_model(config.init)
@@ -328,8 +333,12 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
                                        if p.requires_grad),
              sum(p.numel() for p in trainable))
     if ckpt is not None:
-        optimizer.load_state_dict(extra["optimizer"])
-        torch.set_rng_state(extra["torch_rng"])
+        try:
+            optimizer.load_state_dict(extra["optimizer"])
+            torch.set_rng_state(extra["torch_rng"])
+        except (KeyError, TypeError, ValueError, RuntimeError) as e:
+            raise CheckpointError(f"checkpoint {ckpt}: the optimiser state does not fit "
+                                  f"this model ({str(e).splitlines()[0]})") from None
     if bf16:
         model = model.to(memory_format=torch.channels_last)
 
@@ -339,6 +348,12 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
     if len(train_src) < config.batch_size:
         raise ConfigError(f"{config.data}: {len(train_src)} train samples, fewer than "
                           f"batch_size {config.batch_size}")
+    total = len(train_src) // config.batch_size * config.epochs
+    if config.warmup_steps >= total:
+        raise ConfigError(f"train config: warmup_steps {config.warmup_steps}: expected "
+                          f"fewer than the run's {total} steps ({config.epochs} epochs of "
+                          f"{len(train_src) // config.batch_size} batches); the learning "
+                          "rate would never reach lr")
     train_set = (InMemorySplit(train_src, range(len(train_src)), augment=config.augment,
                                seed=config.seed, progress=progress)
                  if config.preload else train_src)
@@ -350,7 +365,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
 
     categories = [r["category"] for r in train_src.records]
     per_epoch = len(train_set) // config.batch_size
-    total = per_epoch * config.epochs  # the schedule spans the epochs; max_steps cuts it short
+    # the schedule spans the epochs (total); max_steps cuts it short
     stop_at = min(total, config.max_steps) if config.max_steps else total
     bar = tqdm(total=stop_at, initial=state["step"], desc="train", disable=not progress)
     t0 = time.perf_counter() - state["seconds"]

@@ -4,10 +4,14 @@ train as the shipped model was trained."""
 
 import math
 from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import yaml
 
 from sp_drake.errors import ConfigError
 from sp_drake.perception.clip_unet import ModelConfig
 from sp_drake.training_losses import DICE_MODES
+from sp_drake.typed_yaml import check_types
 
 BALANCE_MODES = ("none", "category")
 
@@ -50,7 +54,7 @@ class TrainConfig:
     eval_every: int = 1  # epochs
 
     def __post_init__(self):
-        _check_types(self)
+        check_types(self, "train config")
         _check_values(self)
 
     @classmethod
@@ -59,10 +63,13 @@ class TrainConfig:
         a number where a float is expected."""
         unknown = set(data) - {f.name for f in fields(cls)}
         if unknown:
-            raise ConfigError(f"train config: unknown fields {sorted(unknown)}")
+            raise ConfigError(f"train config: unknown fields {sorted(map(str, unknown))}")
         data = dict(data)
         if isinstance(data.get("model"), dict):
-            data["model"] = ModelConfig.from_dict(data["model"])
+            try:
+                data["model"] = ModelConfig.from_dict(data["model"])
+            except ConfigError as e:
+                raise ConfigError(f"train config: {e}") from None
         for f in fields(cls):
             if f.type is float and isinstance(data.get(f.name), str):
                 try:
@@ -72,22 +79,31 @@ class TrainConfig:
         return cls(**data)
 
 
-def _check_types(config: TrainConfig) -> None:
-    """Every field holds its annotated type (an int is taken where a float is expected;
-    a bool is never a number)."""
-    for f in fields(config):
-        value = getattr(config, f.name)
-        number = isinstance(value, (int, float)) and not isinstance(value, bool)
-        if f.type is float and number:
-            setattr(config, f.name, float(value))
-        elif not isinstance(value, f.type) or (f.type is int and not number):
-            raise ConfigError(f"train config: {f.name} {value!r}: expected {f.type.__name__}")
+def load_train_config(path) -> TrainConfig:
+    """The TrainConfig in a YAML file of its fields; every problem is a ConfigError naming
+    the file (CLI flags override the result with `dataclasses.replace`, which checks
+    them by the same rules)."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"cannot read train config {path}: {e}") from None
+    except yaml.YAMLError as e:
+        raise ConfigError(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
+    if not isinstance(data, dict | None):
+        raise ConfigError(f"{path}: expected a mapping of TrainConfig fields, "
+                          f"got {type(data).__name__}")
+    try:
+        return TrainConfig.from_dict(data or {})
+    except ConfigError as e:
+        raise ConfigError(f"{path}: {e}") from None
 
 
 def _check_values(c: TrainConfig) -> None:
     """Each rule names its field, so a bad YAML value fails before any data is read."""
     rules = [("batch_size", c.batch_size >= 1, ">= 1"), ("epochs", c.epochs >= 1, ">= 1"),
              ("max_steps", c.max_steps >= 0, ">= 0"), ("lr", c.lr > 0, "> 0"),
+             ("seed", c.seed >= 0, ">= 0 (numpy seeds are non-negative)"),
              ("weight_decay", c.weight_decay >= 0, ">= 0"),
              ("warmup_steps", c.warmup_steps >= 0, ">= 0"),
              ("step_every", c.step_every >= 1, ">= 1"), ("gamma", c.gamma > 0, "> 0"),

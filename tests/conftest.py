@@ -1,6 +1,10 @@
-"""A tiny generated dataset shared by the tests (3 scenes, 64x48 renders)."""
+"""A tiny generated dataset shared by the tests (3 scenes, 64x48 renders); the profiles of
+the property-based tests."""
+
+import os
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from sp_drake.sim.render.llvm_guard import load_triton_first
 
@@ -26,3 +30,12 @@ def tiny_dataset(tmp_path_factory):
     root = tmp_path_factory.mktemp("tiny") / "sp"
     records = generate_dataset(root, tiny_config(), workers=1, progress=False)
     return root, records
+
+
+# Property-based tests: few, bounded examples in the suite (CI); HYPOTHESIS_PROFILE=deep
+# searches longer.
+settings.register_profile("ci", max_examples=15, deadline=None, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow,
+                                                 HealthCheck.data_too_large])
+settings.register_profile("deep", max_examples=400, deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))

@@ -123,8 +123,10 @@ def test_eval_writes_a_report_and_compares(tiny_dataset, tmp_path, capsys):
 def test_train_then_predict_on_any_image(tiny_dataset, tmp_path, capsys):
     root, _ = tiny_dataset
     run = tmp_path / "run"
-    assert main(["train", "--data", str(root), "--out", str(run), "--epochs", "1",
-                 "--batch-size", "2", "--size", "32", "48", "--quiet"]) == 0
+    config = tmp_path / "train.yaml"
+    config.write_text("warmup_steps: 0\n")  # the default 100 is longer than this tiny run
+    assert main(["train", "--config", str(config), "--data", str(root), "--out", str(run),
+                 "--epochs", "1", "--batch-size", "2", "--size", "32", "48", "--quiet"]) == 0
     assert (run / "best" / "config.json").is_file() and (run / "log.csv").is_file()
     photo = tmp_path / "photo.jpg"
     cv2.imwrite(str(photo), np.random.default_rng(0).integers(0, 255, (50, 70, 3), np.uint8))

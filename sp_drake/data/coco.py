@@ -22,6 +22,8 @@ either.
 """
 
 import json
+import re
+import shutil
 from pathlib import Path
 
 import cv2
@@ -32,12 +34,13 @@ from sp_drake.data.camera_effects import CameraEffects
 from sp_drake.data.format import (read_info, read_manifest, read_sample,
                                   sample_files, write_info, write_manifest, write_part,
                                   write_sample_files)
-from sp_drake.errors import DatasetError
+from sp_drake.errors import DatasetError, SPError
 from sp_drake.files import atomic_write_text, write_npy, write_png
 from sp_drake.vocabulary import OBJECT_CATEGORIES, check_object_category
 
 SPLITS = ("train", "val", "test")
 IMPORT_SCENE_SIZE = 100  # imported records are grouped this many to a "scene" folder
+SAFE_ID = re.compile(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*")  # no separators, no leading dot
 
 
 def encode(mask: np.ndarray) -> dict:
@@ -133,10 +136,31 @@ def _resolve(base: Path, path: str) -> Path:
 
 def import_coco(records_root, out) -> int:
     """Turn `<split>/<split>_records.json` files under `records_root` into a dataset at
-    `out` in this project's format; returns the number of samples."""
+    `out` (a new or empty folder) in this project's format; returns the number of samples.
+    It is written into a hidden sibling and renamed into place once whole, so a bad
+    record leaves nothing behind."""
     src, out = Path(records_root), Path(out)
-    if (out / "dataset.json").exists():
-        raise DatasetError(f"{out} already holds a dataset; import into a new folder")
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise DatasetError(f"{out} already exists and is not an empty folder; import into a "
+                           "new folder")
+    tmp = out.with_name(f".{out.name}.importing")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        n = _import_into(src, tmp)
+        if out.exists():
+            out.rmdir()
+        tmp.rename(out)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return n
+
+
+# What a malformed record (a field missing or of the wrong type, a bad RLE) raises inside
+# the decoders; turned into a DatasetError naming the file and the record.
+RECORD_ERRORS = (KeyError, IndexError, TypeError, ValueError, AttributeError, OverflowError)
+
+
+def _import_into(src: Path, out: Path) -> int:
     write_info(out, {"imported_from": "coco-records"})
     manifest, scene_id, batch = [], 0, []
 
@@ -153,43 +177,62 @@ def import_coco(records_root, out) -> int:
         if not path.is_file():
             continue
         try:
-            rows = json.loads(path.read_text())
-        except ValueError as e:
+            rows = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as e:
             raise DatasetError(f"{path}: not JSON ({e})") from None
+        if not isinstance(rows, list):
+            raise DatasetError(f"{path}: expected a JSON list of image records")
         for i, rec in enumerate(rows):
-            rgb = cv2.imread(str(_resolve(src, rec["img_path"])), cv2.IMREAD_COLOR)
-            if rgb is None:
-                raise DatasetError(f"{path} record {i}: cannot read image {rec['img_path']}")
-            rgb = cv2.cvtColor(rgb, cv2.COLOR_BGR2RGB)
-            h, w = rgb.shape[:2]
-            depth = np.full((h, w), np.inf, np.float32)
-            if rec.get("depth_img_path"):
-                depth = np.load(str(_resolve(src, rec["depth_img_path"])) + ".npy",
-                                allow_pickle=False).astype(np.float32)
-            category, maps = _record_maps(rec, (h, w))
-            effects = rec.get("camera_effects")
-            if effects is not None:
-                try:
-                    effects = CameraEffects.from_dict(effects).as_dict()
-                except DatasetError as e:
-                    raise DatasetError(f"{path} record {i}: {e}") from None
-            sample_id = str(rec.get("id", f"{split}-{i:07d}"))
-            files = sample_files(scene_id, sample_id)
-            write_sample_files(out, files, {"rgb": rgb, "depth": depth,
-                                            "labels": np.zeros((h, w), np.int32), **maps})
-            f = 0.5 * h / np.tan(np.radians(29.0))  # unknown camera: a 58 deg vertical field
-            batch.append({
-                "id": sample_id, "scene_id": scene_id, "split": split, "view_kind": "imported",
-                "category": category, "category_id": OBJECT_CATEGORIES.index(category),
-                "files": files, "width": w, "height": h, "has_labels": False,
-                "camera_effects": effects,
-                "intrinsics": {"fx": f, "fy": f, "cx": (w - 1) / 2, "cy": (h - 1) / 2},
-                "X_WC": np.eye(4).tolist(),
-                "target_instances": sorted(int(v) for v in np.unique(maps["target"]) if v),
-                "target_pixels": int((maps["target"] > 0).sum()),
-                "surface_pixels": int((maps["surfaces"] > 0).sum())})
+            try:
+                record = _import_record(src, out, rec, split, i, scene_id)
+            except RECORD_ERRORS as e:
+                raise DatasetError(f"{path} record {i}: malformed ({type(e).__name__}: "
+                                   f"{e})") from None
+            except SPError as e:
+                raise DatasetError(f"{path} record {i}: {e}") from None
+            batch.append(record)
             if len(batch) == IMPORT_SCENE_SIZE:
                 flush()
         flush()
     write_manifest(out, manifest)
     return len(manifest)
+
+
+def _import_record(src: Path, out: Path, rec: dict, split: str, i: int, scene_id: int) -> dict:
+    """Write one record's sample files under `out`; its manifest record."""
+    if not isinstance(rec, dict):
+        raise DatasetError("expected a JSON object")
+    rgb = cv2.imread(str(_resolve(src, rec["img_path"])), cv2.IMREAD_COLOR)
+    if rgb is None:
+        raise DatasetError(f"cannot read image {rec['img_path']}")
+    rgb = cv2.cvtColor(rgb, cv2.COLOR_BGR2RGB)
+    h, w = rgb.shape[:2]
+    depth = np.full((h, w), np.inf, np.float32)
+    if rec.get("depth_img_path"):
+        depth = np.load(str(_resolve(src, rec["depth_img_path"])) + ".npy",
+                        allow_pickle=False).astype(np.float32)
+        if depth.shape != (h, w) or np.isnan(depth).any():
+            raise DatasetError(f"depth {rec['depth_img_path']} is {depth.shape} or holds "
+                               f"NaN, expected ({h}, {w}) metres")
+    category, maps = _record_maps(rec, (h, w))
+    effects = rec.get("camera_effects")
+    if effects is not None:
+        effects = CameraEffects.from_dict(effects).as_dict()
+    sample_id = str(rec.get("id", f"{split}-{i:07d}"))
+    if not SAFE_ID.fullmatch(sample_id):
+        raise DatasetError(f"id {sample_id!r}: expected letters, digits, '_', '-' or '.' "
+                           "(it names the sample's files)")
+    files = sample_files(scene_id, sample_id)
+    write_sample_files(out, files, {"rgb": rgb, "depth": depth,
+                                    "labels": np.zeros((h, w), np.int32), **maps})
+    f = 0.5 * h / np.tan(np.radians(29.0))  # unknown camera: a 58 deg vertical field
+    return {
+        "id": sample_id, "scene_id": scene_id, "split": split, "view_kind": "imported",
+        "category": category, "category_id": OBJECT_CATEGORIES.index(category),
+        "files": files, "width": w, "height": h, "has_labels": False,
+        "camera_effects": effects,
+        "intrinsics": {"fx": f, "fy": f, "cx": (w - 1) / 2, "cy": (h - 1) / 2},
+        "X_WC": np.eye(4).tolist(),
+        "target_instances": sorted(int(v) for v in np.unique(maps["target"]) if v),
+        "target_pixels": int((maps["target"] > 0).sum()),
+        "surface_pixels": int((maps["surfaces"] > 0).sum())}

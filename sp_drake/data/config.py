@@ -1,9 +1,10 @@
 """The typed configuration of a generated SP dataset (saved in the dataset's root)."""
 
 from dataclasses import asdict, dataclass, field
+
 from sp_drake.errors import ConfigError
 from sp_drake.sim.render.cameras import CameraSpec
-from sp_drake.typed_yaml import load_typed_yaml
+from sp_drake.typed_yaml import check_finite, expect, load_typed_yaml
 from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 
@@ -78,6 +79,8 @@ class DatasetConfig:
     train_min_target_fraction: float = 0.0
 
     def check(self) -> "DatasetConfig":
+        check_finite(self, "")
+        expect(self.seed >= 0, "seed", self.seed, ">= 0 (numpy seeds are non-negative)")
         if self.scenes < 1:
             raise ConfigError(f"scenes must be >= 1, got {self.scenes}")
         if set(self.splits) - {"train", "val", "test"} or not self.splits:
@@ -94,6 +97,11 @@ class DatasetConfig:
             raise ConfigError("view counts must be >= 0")
         if len(v.random_tilt_deg) != 2 or v.random_tilt_deg[0] > v.random_tilt_deg[1]:
             raise ConfigError(f"random_tilt_deg must be [low, high], got {v.random_tilt_deg}")
+        expect(-90 <= v.random_tilt_deg[0] and v.random_tilt_deg[1] <= 90,
+               "views.random_tilt_deg", v.random_tilt_deg, "degrees within [-90, 90]")
+        expect(v.head_height > 0, "views.head_height", v.head_height, "> 0 m")
+        for name in ("height_jitter", "wall_clearance", "furniture_clearance"):
+            expect(getattr(v, name) >= 0, f"views.{name}", getattr(v, name), ">= 0 m")
         unknown = set(v.views_per_category) - set(OBJECT_CATEGORIES)
         if unknown:
             raise ConfigError(f"views.views_per_category: unknown categories {sorted(unknown)}")

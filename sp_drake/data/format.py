@@ -31,6 +31,7 @@ import numpy as np
 from sp_drake.errors import DatasetError
 from sp_drake.files import atomic_write_text, write_npy, write_png
 from sp_drake.sim.render.cameras import Intrinsics
+from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 FORMAT_NAME = "sp_drake.sp_dataset"
 FORMAT_VERSION = 2
@@ -70,6 +71,51 @@ def upgrade_record(record: dict) -> dict:
     return record
 
 
+def _integer(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+
+
+_RECORD_RULES = (
+    ("id", lambda v: isinstance(v, str) and v != "", "a non-empty string"),
+    ("scene_id", lambda v: _integer(v) and v >= 0, "an integer >= 0"),
+    ("split", lambda v: v in ("train", "val", "test"), "train, val or test"),
+    ("category", lambda v: v in OBJECT_CATEGORIES, "an object category"),
+    ("category_id", lambda v: _integer(v) and 0 <= v < len(OBJECT_CATEGORIES),
+     f"an integer in 0..{len(OBJECT_CATEGORIES) - 1}"),
+    ("files", lambda v: isinstance(v, dict) and all(isinstance(v.get(k), str) for k in FILES),
+     f"a mapping of the paths {', '.join(FILES)}"),
+    ("width", lambda v: _integer(v) and v >= 1, "an integer >= 1"),
+    ("height", lambda v: _integer(v) and v >= 1, "an integer >= 1"),
+    ("intrinsics", lambda v: isinstance(v, dict)
+     and all(_number(v.get(k)) for k in ("fx", "fy", "cx", "cy")), "fx, fy, cx, cy numbers"),
+    ("X_WC", lambda v: isinstance(v, list) and len(v) == 4 and all(
+        isinstance(row, list) and len(row) == 4 and all(map(_number, row)) for row in v),
+     "a 4 x 4 list of numbers"),
+    ("target_instances", lambda v: isinstance(v, list) and all(_integer(i) for i in v),
+     "a list of integers"),
+    ("target_pixels", lambda v: _integer(v) and v >= 0, "an integer >= 0"),
+    ("camera_effects", lambda v: v is None or isinstance(v, dict), "a mapping or null"),
+)
+
+
+def check_record(record, where: str) -> dict:
+    """A manifest record (upgraded to version 2) with every field the readers index;
+    DatasetError naming `where`, the field, its value and what was expected."""
+    if not isinstance(record, dict):
+        raise DatasetError(f"{where}: not a JSON record")
+    upgrade_record(record)
+    for name, ok, expected in _RECORD_RULES:
+        if not ok(record.get(name)):
+            raise DatasetError(f"{where}: {name} {record.get(name)!r}: expected {expected}")
+    if not isinstance(record.get("scene_file", ""), str):
+        raise DatasetError(f"{where}: scene_file {record['scene_file']!r}: expected a path")
+    return record
+
+
 @dataclass
 class SampleArrays:
     """One sample in memory (numpy); what the loader, evaluation and writers exchange."""
@@ -106,6 +152,12 @@ def _read_png(path: Path, *, color: bool) -> np.ndarray:
     return cv2.cvtColor(image, cv2.COLOR_BGR2RGB) if color else image
 
 
+def _check_shape(image: np.ndarray, shape: tuple, name: str) -> None:
+    if image.shape != shape:
+        raise DatasetError(f"{name}: {image.dtype} {image.shape}, expected {shape} as the "
+                           "record says")
+
+
 def read_sample(root: Path, record: dict) -> SampleArrays:
     """Load the files of `record` (a manifest line); DatasetError on a bad file."""
     root = Path(root)
@@ -114,12 +166,22 @@ def read_sample(root: Path, record: dict) -> SampleArrays:
         path = (root / files[key]).resolve()
         if root.resolve() not in path.parents:
             raise DatasetError(f"sample {record.get('id')}: {files[key]} lies outside {root}")
+    h, w = record["height"], record["width"]
     rgb = _read_png(root / files["rgb"], color=True)
+    _check_shape(rgb, (h, w, 3), files["rgb"])
     try:
-        depth = np.load(root / files["depth"], allow_pickle=False).astype(np.float32)
-    except (OSError, ValueError) as e:
+        depth = np.load(root / files["depth"], allow_pickle=False)
+    except (OSError, ValueError, EOFError) as e:
         raise DatasetError(f"cannot read {root / files['depth']}: {e}") from None
-    maps = {m: _read_png(root / files[m], color=False).astype(np.int32) for m in MAPS}
+    if depth.dtype.kind not in "fiu" or depth.shape != (h, w) or np.isnan(depth).any():
+        raise DatasetError(f"{files['depth']}: {depth.dtype} {depth.shape}, expected "
+                           f"({h}, {w}) metres without NaN")
+    depth = depth.astype(np.float32)
+    maps = {}
+    for m in MAPS:
+        maps[m] = _read_png(root / files[m], color=False)
+        _check_shape(maps[m], (h, w), files[m])
+        maps[m] = maps[m].astype(np.int32)
     k = record["intrinsics"]
     intrinsics = Intrinsics(record["width"], record["height"], k["fx"], k["fy"], k["cx"], k["cy"])
     return SampleArrays(sample_id=record["id"], category=record["category"], rgb=rgb,
@@ -139,10 +201,12 @@ def read_parts(root: Path) -> list[dict]:
             part = json.loads(path.read_text())
         except (OSError, ValueError) as e:
             raise DatasetError(f"corrupt scene part {path}: {e}") from None
-        if not isinstance(part, dict) or not isinstance(part.get("samples"), list):
-            raise DatasetError(f"corrupt scene part {path}: expected an object with samples")
-        for record in part["samples"]:
-            upgrade_record(record)
+        if (not isinstance(part, dict) or not isinstance(part.get("samples"), list)
+                or not _integer(part.get("scene_id"))):
+            raise DatasetError(f"corrupt scene part {path}: expected an object with "
+                               "scene_id and samples")
+        for i, record in enumerate(part["samples"]):
+            check_record(record, f"{path} sample {i}")
         parts.append(part)
     return parts
 
@@ -158,14 +222,16 @@ def read_manifest(root: Path) -> list[dict]:
         raise DatasetError(f"{root} has no manifest.jsonl: not a dataset, or its generation "
                            "did not finish (run the same `sp-drake data generate` again)")
     records = []
-    for i, line in enumerate(path.read_text().splitlines(), 1):
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as e:
+        raise DatasetError(f"cannot read {path}: {e}") from None
+    for i, line in enumerate(lines, 1):
         try:
             record = json.loads(line)
         except ValueError:
             record = None
-        if not isinstance(record, dict):
-            raise DatasetError(f"{path}:{i}: not a JSON record")
-        records.append(upgrade_record(record))
+        records.append(check_record(record, f"{path}:{i}"))
     return records
 
 
@@ -174,13 +240,13 @@ def read_info(root: Path, *, for_writing: bool = False) -> dict:
     the dataset) only the current one."""
     path = Path(root) / "dataset.json"
     try:
-        info = json.loads(path.read_text())
-    except FileNotFoundError:
+        info = json.loads(path.read_text(encoding="utf-8"))
+    except (FileNotFoundError, NotADirectoryError):
         raise DatasetError(f"{root} is not an SP dataset (no dataset.json)") from None
-    except ValueError as e:
+    except (OSError, ValueError) as e:
         raise DatasetError(f"corrupt {path}: {e}") from None
-    if not isinstance(info, dict):
-        raise DatasetError(f"corrupt {path}: expected a JSON object")
+    if not isinstance(info, dict) or not isinstance(info.get("config"), dict):
+        raise DatasetError(f"corrupt {path}: expected a JSON object with a config")
     version = info.get("version")
     if info.get("format") != FORMAT_NAME or version not in READABLE_VERSIONS:
         raise DatasetError(f"{path}: format {info.get('format')} v{version}, expected "

@@ -46,18 +46,7 @@ def _check_sample(root: Path, record: dict) -> list[str]:
         s = read_sample(root, record)
     except DatasetError as e:
         return [str(e)]
-    h, w = record["height"], record["width"]
     issues = []
-    if s.rgb.shape != (h, w, 3) or s.rgb.dtype != np.uint8:
-        issues.append(f"rgb is {s.rgb.dtype} {s.rgb.shape}, expected uint8 ({h}, {w}, 3)")
-    if s.depth.shape != (h, w) or np.isnan(s.depth).any():
-        issues.append(f"depth is {s.depth.shape} or holds NaN, expected ({h}, {w}) metres")
-    for name in ("labels", "target", "receptacles", "surfaces"):
-        m = getattr(s, name)
-        if m.shape != (h, w):
-            issues.append(f"{name} is {m.shape}, expected ({h}, {w})")
-    if issues:
-        return issues
     targets = sorted(int(i) for i in np.unique(s.target) if i)
     if targets != record["target_instances"]:
         issues.append(f"target ids {targets} differ from the manifest's "
@@ -107,7 +96,7 @@ def validate_dataset(root, *, progress=None) -> list[Problem]:
             problems.append(Problem(sid, "manifest record differs from its scene part"))
     done = {p["scene_id"] for p in parts}
     for d in sorted((root / "samples").glob("*/*")):
-        if d.is_dir() and int(d.name) not in done:
+        if d.is_dir() and (not d.name.isdigit() or int(d.name) not in done):
             problems.append(Problem(f"scene {d.name}", "files of an unfinished scene "
                                     "(run generate again to finish it)"))
     iterable = manifest if progress is None else progress(manifest)

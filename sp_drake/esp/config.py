@@ -10,7 +10,7 @@ from sp_drake.planning.arm_mpc import MPCConfig
 from sp_drake.planning.base_controller import FollowerConfig
 from sp_drake.planning.base_planner import PlannerConfig
 from sp_drake.sim.render.cameras import CameraSpec
-from sp_drake.typed_yaml import load_typed_yaml
+from sp_drake.typed_yaml import check_finite, expect, load_typed_yaml
 
 
 @dataclass
@@ -77,13 +77,43 @@ class EspConfig:
     place: PlaceConfig = field(default_factory=PlaceConfig)
 
     def check(self) -> "EspConfig":
+        check_finite(self, "")
         self.camera.check()
         for name in ("perception_period", "control_period", "time_step", "max_sim_time"):
             if getattr(self, name) <= 0:
                 raise ConfigError(f"esp config: {name} must be > 0, got {getattr(self, name)}")
         if self.control_period < self.time_step:
             raise ConfigError("esp config: control_period must be at least time_step")
+        expect(self.navigation_margin >= 0, "navigation_margin", self.navigation_margin,
+               ">= 0 m")
+        self.map.check()
+        self.planner.check()
+        self.follower.check()
+        _check_explore(self.explore)
+        _check_place(self.place)
         return self
+
+
+def _check_explore(c: ExploreConfig) -> None:
+    for name in ("max_steps", "min_frontier_cells", "max_frontier_tries"):
+        expect(getattr(c, name) >= 1, f"explore.{name}", getattr(c, name), ">= 1")
+    expect(c.sweep_pan >= 0, "explore.sweep_pan", c.sweep_pan, ">= 0 rad")
+
+
+def _check_place(c: PlaceConfig) -> None:
+    """Distances, tolerances and times are positive; the height band is not empty."""
+    for name in ("max_distance", "slab_xy_radius", "slab_z_tol", "approach_distance",
+                 "release_clearance", "object_clearance", "sweep_radius", "placing_radius",
+                 "max_reach", "overhang_radius", "turn_step_deg", "joint_tolerance",
+                 "pitch_tolerance", "waypoint_timeout"):
+        expect(getattr(c, name) > 0, f"place.{name}", getattr(c, name), "> 0")
+    for name in ("min_points", "max_turns"):
+        expect(getattr(c, name) >= 1, f"place.{name}", getattr(c, name), ">= 1")
+    for name in ("reach_lift", "settle_time"):
+        expect(getattr(c, name) >= 0, f"place.{name}", getattr(c, name), ">= 0")
+    expect(c.min_height < c.max_height, "place.max_height", c.max_height,
+           f"above place.min_height {c.min_height}")
+    expect(len(c.ik_shifts) >= 1, "place.ik_shifts", c.ik_shifts, "at least one base shift")
 
 
 def load_esp_config(path) -> EspConfig:

@@ -13,21 +13,22 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
-import yaml
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed
 
 from sp_drake.data.config import DatasetConfig
 from sp_drake.data.scene_samples import scene_seed, split_of
-from sp_drake.errors import ConfigError
+from sp_drake.errors import CategoryError, ConfigError
 from sp_drake.files import atomic_write_text
 from sp_drake.perception.surface_oracle import placeable_kinds
 from sp_drake.sim.robot.carried_object import CarriedObjectSpec
 from sp_drake.sim.scene.free_space import free_spots
 from sp_drake.sim.scene.sampler import ROOM_TYPES, sample_scene
 from sp_drake.sim.scene.scene_spec import SceneSpec, load_scene
+from sp_drake.typed_yaml import expect, load_typed_yaml
 from sp_drake.vocabulary import FLOOR_OBJECTS, OBJECT_CATEGORIES, check_object_category
 
 ESP_CATEGORIES = tuple(c for c in OBJECT_CATEGORIES if c not in FLOOR_OBJECTS)
+SPLITS = ("train", "val", "test")
 START_CLEARANCE = 0.45  # m from furniture and walls, room to turn with the object
 EPISODES_VERSION = 1
 
@@ -50,6 +51,29 @@ class EpisodeSet:
     dataset_scenes: int = 200
     split: str = "test"
     episodes: list[Episode] = field(default_factory=list)
+
+    def check(self) -> "EpisodeSet":
+        """What running an episode relies on, checked when the file is read."""
+        expect(self.version == EPISODES_VERSION, "version", self.version,
+               f"episodes version {EPISODES_VERSION}")
+        expect(self.dataset_seed >= 0, "dataset_seed", self.dataset_seed, ">= 0")
+        expect(self.dataset_scenes >= 1, "dataset_scenes", self.dataset_scenes, ">= 1")
+        expect(self.split in SPLITS, "split", self.split, f"one of {', '.join(SPLITS)}")
+        ids = [e.episode_id for e in self.episodes]
+        if len(set(ids)) != len(ids) or not all(ids):
+            raise ConfigError("episode ids must be unique and non-empty")
+        for e in self.episodes:
+            try:
+                check_object_category(e.category)
+            except CategoryError as err:
+                raise CategoryError(f"episode {e.episode_id}: category: {err}") from None
+            expect(e.room_type in ROOM_TYPES, f"episode {e.episode_id}: room_type",
+                   e.room_type, f"one of {', '.join(ROOM_TYPES)}")
+            expect(e.scene_id >= 0 and e.scene_seed >= 0, f"episode {e.episode_id}: "
+                   "scene_id, scene_seed", [e.scene_id, e.scene_seed], ">= 0")
+            if len(e.start) != 3 or not all(math.isfinite(v) for v in e.start):
+                raise ConfigError(f"episode {e.episode_id}: start must be [x, y, theta]")
+        return self
 
 
 def episode_scene(episode: Episode) -> tuple[SceneSpec, CarriedObjectSpec]:
@@ -78,6 +102,7 @@ def make_episodes(*, scenes: int, per_scene: int, split: str = "test", seed: int
     cycled through those feasible in the scene, start poses drawn from free floor)."""
     dataset = dataset or DatasetConfig()
     categories = [check_object_category(c) for c in categories]
+    expect(seed >= 0, "seed", seed, ">= 0 (numpy seeds are non-negative)")
     if scenes < 1 or per_scene < 1:
         raise ConfigError(f"need at least one scene and one episode per scene, got "
                           f"scenes={scenes}, per_scene={per_scene}")
@@ -120,23 +145,5 @@ def save_episodes(episodes: EpisodeSet, path) -> Path:
 
 
 def load_episodes(path) -> EpisodeSet:
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-        yaml.safe_load(text)
-        loaded = yaml_load_typed(schema=EpisodeSet, data=text)
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
-        raise ConfigError(f"cannot read episodes file {path}: {e}") from None
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ConfigError(f"{path}: does not match the episodes schema: {e}") from None
-    if loaded.version != EPISODES_VERSION:
-        raise ConfigError(f"{path}: episodes version {loaded.version}, expected "
-                          f"{EPISODES_VERSION}")
-    ids = [e.episode_id for e in loaded.episodes]
-    if len(set(ids)) != len(ids) or not all(ids):
-        raise ConfigError(f"{path}: episode ids must be unique and non-empty")
-    for e in loaded.episodes:
-        check_object_category(e.category)
-        if len(e.start) != 3 or not all(math.isfinite(v) for v in e.start):
-            raise ConfigError(f"{path}: episode {e.episode_id}: start must be [x, y, theta]")
-    return loaded
+    """The episodes in a YAML file, checked (errors name the file and the field)."""
+    return load_typed_yaml(path, EpisodeSet, "episodes file")

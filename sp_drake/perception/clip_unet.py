@@ -14,6 +14,11 @@ bottleneck stages halve from there; no width below MIN_WIDTHS (so the narrow Eff
 skips still get a usable head). This is exactly the official shape for clip-rn50 and a
 quarter of it for the resnets; for efficientnet-lite2 (24, 48, 120, 352) it is 120; 48, 32,
 32; 16, 8, 4. A nonzero `decoder_scale` instead scales the official widths.
+
+Input size: each side a multiple of 16, at least 32. The network runs at any size (each Up
+block pads or crops to its skip), but only at multiples of 16 do the /4, /8 and /16 skips
+line up with the upsampled features; the /32 stage then pads by at most one cell. (Asking
+for multiples of 32 would refuse the dataset's own 240 x 320 frames.)
 """
 
 import json
@@ -30,7 +35,8 @@ from torch import nn
 from sp_drake.errors import CheckpointError, ConfigError
 from sp_drake.files import atomic_write_bytes, atomic_write_text
 from sp_drake.perception.encoders import ENCODER_CHANNELS, build_encoder
-from sp_drake.perception.text_encoders import CategoryText
+from sp_drake.perception.text_encoders import TEXT_DIMS, CategoryText
+from sp_drake.typed_yaml import check_finite, check_types, expect
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +47,7 @@ CONFIG_FILE = "config.json"
 # and the least any encoder's channels give.
 OFFICIAL_WIDTHS = (1024, 512, 256, 128, 64, 32, 16)
 MIN_WIDTHS = (32, 32, 32, 32, 16, 8, 4)
+SIZE_MULTIPLE, MIN_SIZE = 16, 32
 
 
 @dataclass
@@ -58,6 +65,32 @@ class ModelConfig:
     clip_weights: str = ""  # local CLIP RN50 checkpoint (clip-rn50 encoder / clip text)
     clip_random_init: bool = False  # tests only: CLIP towers with random weights
 
+    def __post_init__(self):
+        """Checked as it is built, so a training YAML and a checkpoint's config.json fail
+        on the same rules before any network is made."""
+        check_types(self, "model config")
+        size = self.input_size
+        expect(isinstance(size, (tuple, list)) and len(size) == 2
+               and all(isinstance(v, int) and not isinstance(v, bool) for v in size),
+               "model.input_size", size, "[H, W], two integers")
+        self.input_size = tuple(size)
+        expect(all(v >= MIN_SIZE and v % SIZE_MULTIPLE == 0 for v in size),
+               "model.input_size", list(size),
+               f"each side a multiple of {SIZE_MULTIPLE}, at least {MIN_SIZE}")
+        expect(self.encoder in ENCODER_CHANNELS, "model.encoder", self.encoder,
+               f"one of {', '.join(ENCODER_CHANNELS)}")
+        expect(self.text_encoder in TEXT_DIMS, "model.text_encoder", self.text_encoder,
+               f"one of {', '.join(TEXT_DIMS)}")
+        expect(self.prompt.count("{}") == 1, "model.prompt", self.prompt,
+               'a template with one "{}" for the object name')
+        expect(self.learned_text_dim >= 1, "model.learned_text_dim", self.learned_text_dim,
+               ">= 1")
+        check_finite(self.decoder_scale, "model.decoder_scale")
+        expect(self.decoder_scale >= 0, "model.decoder_scale", self.decoder_scale,
+               ">= 0 (0: the encoder's own widths)")
+        expect(0 <= self.encoder_trainable_stages <= 4, "model.encoder_trainable_stages",
+               self.encoder_trainable_stages, "0..4")
+
     def decoder_widths(self) -> tuple[int, ...]:
         """Widths of the first conv, the three Up blocks and the three bottleneck stages."""
         if self.decoder_scale:
@@ -69,13 +102,12 @@ class ModelConfig:
 
     @classmethod
     def from_dict(cls, data: dict) -> "ModelConfig":
-        known = {f.name for f in fields(cls)}
-        unknown = set(data) - known
+        if not isinstance(data, dict):
+            raise ConfigError(f"model config: expected a mapping of ModelConfig fields, "
+                              f"got {data!r}")
+        unknown = set(data) - {f.name for f in fields(cls)}
         if unknown:
-            raise ConfigError(f"model config: unknown fields {sorted(unknown)}")
-        data = dict(data)
-        if "input_size" in data:
-            data["input_size"] = tuple(int(v) for v in data["input_size"])
+            raise ConfigError(f"model config: unknown fields {sorted(map(str, unknown))}")
         return cls(**data)
 
 
@@ -216,19 +248,38 @@ def read_model(path) -> tuple[CLIPUNet, dict]:
     folder is missing, corrupt or does not match its config. Never unpickles."""
     meta = read_model_config(path)
     try:
-        config = ModelConfig.from_dict(meta["model"])
-    except (KeyError, TypeError, ValueError) as e:
+        config = ModelConfig.from_dict(meta.get("model"))
+        model = CLIPUNet(config, pretrained=False)
+    except ConfigError as e:
         raise CheckpointError(f"checkpoint {path}: bad model config ({e})") from None
-    model = CLIPUNet(config, pretrained=False)
     file = Path(path) / WEIGHTS_FILE
     try:
         state = load_file(file)
-        model.load_state_dict({k: v.float() if v.is_floating_point() else v
-                               for k, v in state.items()})
+        model.load_state_dict(_checked_state(state, model.state_dict()))
     except FileNotFoundError:
         raise CheckpointError(f"checkpoint {path}: no {WEIGHTS_FILE}") from None
-    except (OSError, RuntimeError, SafetensorError) as e:
+    except (OSError, RuntimeError, SafetensorError, ValueError) as e:
         raise CheckpointError(f"checkpoint {path}: cannot load {WEIGHTS_FILE} "
                               f"({str(e).splitlines()[0]})") from None
     log.info("loaded %s (%s encoder, %s text)", path, config.encoder, config.text_encoder)
     return model.eval(), meta
+
+
+def _checked_state(state: dict, expected: dict) -> dict:
+    """`state` cast to float32 where the model holds floats; a ValueError for a tensor of
+    the wrong kind (integers where weights belong: copying would cast them silently) or
+    holding NaN or infinity (garbage bytes under a valid header). Missing, extra and
+    wrongly shaped tensors are left to `load_state_dict`, which names them."""
+    out = {}
+    for name, tensor in state.items():
+        want = expected.get(name)
+        if want is not None and want.is_floating_point():
+            if not tensor.is_floating_point():
+                raise ValueError(f"{name} is {tensor.dtype}, expected floating point")
+            tensor = tensor.float()
+            if not torch.isfinite(tensor).all():
+                raise ValueError(f"{name} holds NaN or infinite values")
+        elif want is not None and tensor.dtype != want.dtype:
+            raise ValueError(f"{name} is {tensor.dtype}, expected {want.dtype}")
+        out[name] = tensor
+    return out

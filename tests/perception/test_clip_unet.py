@@ -31,7 +31,7 @@ def clip_model():
 
 @pytest.mark.parametrize("encoder,text", [("resnet18", "learned"), ("resnet34", "learned"),
                                           ("resnet18", "clip")])
-@pytest.mark.parametrize("size", [SIZE, (50, 70)])
+@pytest.mark.parametrize("size", [SIZE, (80, 112)])
 def test_output_is_one_logit_map_at_input_size(encoder, text, size):
     model = _model(encoder, text, size)
     with torch.no_grad():

@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, field
 from sp_drake.data.inpaint.enhancers import ENHANCERS
 from sp_drake.data.inpaint.inpainters import INPAINTERS
 from sp_drake.errors import ConfigError
+from sp_drake.typed_yaml import check_finite, expect
 
 
 @dataclass
@@ -33,6 +34,10 @@ class InpaintConfig:
         if bad or not self.enhance or len(set(self.enhance)) != len(self.enhance):
             raise ConfigError(f"enhance {self.enhance}: expected distinct names from "
                               f"{', '.join(ENHANCERS)}")
+        check_finite(self, "")
+        expect(self.seed >= 0, "seed", self.seed, ">= 0 (numpy seeds are non-negative)")
+        expect(self.inpaint_radius > 0, "inpaint_radius", self.inpaint_radius, "> 0 pixels")
+        expect(len(self.distractors) == 2, "distractors", self.distractors, "[min, max]")
         lo, hi = self.distractors
         if not 0 <= lo <= hi:
             raise ConfigError(f"distractors {self.distractors}: expected [min, max], "

@@ -23,6 +23,7 @@ from sp_drake.sim.models.furniture import RECEPTACLE_VARIANTS
 from sp_drake.sim.models.materials import FLAT, MATERIALS
 from sp_drake.sim.models.objects import OBJECT_VARIANTS
 from sp_drake.sim.scene.lighting import LightingSpec, validate_lighting
+from sp_drake.typed_yaml import SCHEMA_ERRORS
 from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES, canonical_receptacle
 
 SCENE_FORMAT_VERSION = 2
@@ -175,6 +176,17 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
     return spec
 
 
+def check_inside_room(spec: SceneSpec, xyz, what: str) -> None:
+    """A point (e.g. a camera) strictly inside the room's walls, below its ceiling; a
+    camera outside would render the back of a wall or nothing at all."""
+    room = spec.room
+    x, y, z = (float(v) for v in xyz)
+    if not (0 < x < room.width and 0 < y < room.depth and 0 < z < room.height):
+        raise SceneError(f"{what} ({x:g}, {y:g}, {z:g}) lies outside the room: expected "
+                         f"0 < x < {room.width:g}, 0 < y < {room.depth:g}, "
+                         f"0 < z < {room.height:g} m")
+
+
 def scene_from_yaml(text: str, *, source: str = "<string>") -> SceneSpec:
     """Parse and validate a scene; any problem becomes a SceneError naming `source`."""
     try:
@@ -187,7 +199,7 @@ def scene_from_yaml(text: str, *, source: str = "<string>") -> SceneSpec:
                          f"got {type(data).__name__}")
     try:
         spec = yaml_load_typed(schema=SceneSpec, data=text)
-    except (RuntimeError, ValueError, TypeError) as e:
+    except SCHEMA_ERRORS as e:
         raise SceneError(f"{source}: does not match the scene schema: {e}") from None
     try:
         return validate_scene(spec)
