@@ -9,7 +9,6 @@ from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
 from selenium.common.exceptions import WebDriverException
 from selenium.webdriver.common.keys import Keys
-from selenium.webdriver.support.expected_conditions import staleness_of
 from selenium.webdriver.support.ui import WebDriverWait
 
 from sp_drake.study.store import Store
@@ -44,11 +43,23 @@ def _wait_for_text(driver, element_id: str, text: str):
         lambda d: text in d.find_element(By.ID, element_id).text)
 
 
+def _gone(element):
+    """Whether `element` left the document: chromium says so with a stale-element error
+    or, while the next page is being built, with an inspector error; both mean gone."""
+    def check(_):
+        try:
+            element.is_enabled()
+        except WebDriverException:
+            return True
+        return False
+    return check
+
+
 def _submitted(driver, send):
     """Send the answer with `send()` and wait until the next page replaced this one."""
     old = driver.find_element(By.ID, "progress-text")
     send()
-    WebDriverWait(driver, 10).until(staleness_of(old))
+    WebDriverWait(driver, 10).until(_gone(old))
 
 
 def test_a_whole_participation_through_the_page(server, tiny_study, browser):
