@@ -9,10 +9,10 @@ headlight; same shapes).
 
 import argparse
 
-import cv2
 import numpy as np
 
 from sp_drake.files import write_png
+from sp_drake.overlay import captioned
 from sp_drake.sim.render.cameras import CameraSpec
 from sp_drake.sim.render.renderer import SceneRenderer
 from sp_drake.sim.scene.appearance import classic_look
@@ -22,12 +22,8 @@ from sp_drake.sim.truth.view_ground_truth import default_camera_pose
 
 
 def tile(scene, camera: CameraSpec) -> np.ndarray:
-    rgb = SceneRenderer(scene, camera=camera).render(default_camera_pose(scene)).rgb.copy()
-    caption = f"seed {scene.seed} {scene.room_type.replace('_', ' ')}"
-    cv2.rectangle(rgb, (0, 0), (8 + 7 * len(caption), 18), (0, 0, 0), -1)
-    cv2.putText(rgb, caption, (4, 13), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1,
-                cv2.LINE_AA)
-    return rgb
+    rgb = SceneRenderer(scene, camera=camera).render(default_camera_pose(scene)).rgb
+    return captioned(rgb, f"seed {scene.seed} {scene.room_type.replace('_', ' ')}")
 
 
 def main() -> None:

@@ -18,7 +18,7 @@ import numpy as np
 
 from sp_drake.files import atomic_write_text, write_png
 from sp_drake.image_io import read_rgb
-from sp_drake.overlay import overlay
+from sp_drake.overlay import captioned, overlay
 from sp_drake.perception.placer import SemanticPlacer
 
 IMAGE_SUFFIXES = (".jpg", ".jpeg", ".png")
@@ -33,14 +33,6 @@ def landscape_frame(rgb: np.ndarray) -> np.ndarray:
     top, left = (h - ch) // 2, (w - cw) // 2
     crop = rgb[top:top + ch, left:left + cw]
     return cv2.resize(crop, FRAME[::-1], interpolation=cv2.INTER_AREA)
-
-
-def captioned(rgb: np.ndarray, text: str) -> np.ndarray:
-    rgb = rgb.copy()
-    cv2.rectangle(rgb, (0, 0), (8 + 7 * len(text), 18), (0, 0, 0), -1)
-    cv2.putText(rgb, text, (4, 13), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1,
-                cv2.LINE_AA)
-    return rgb
 
 
 def main() -> None:

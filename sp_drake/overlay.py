@@ -37,6 +37,15 @@ def overlay(rgb: np.ndarray, instance_map: np.ndarray, *, alpha: float = 0.55,
     return out
 
 
+def captioned(rgb: np.ndarray, text: str) -> np.ndarray:
+    """A copy of `rgb` with `text` in white on a black band at its top-left corner."""
+    rgb = np.array(rgb, copy=True)
+    cv2.rectangle(rgb, (0, 0), (8 + 7 * len(text), 18), (0, 0, 0), -1)
+    cv2.putText(rgb, text, (4, 13), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1,
+                cv2.LINE_AA)
+    return rgb
+
+
 def side_by_side(images: list[np.ndarray], gap: int = 4) -> np.ndarray:
     """Images of equal height in one row, separated by white gaps."""
     h = images[0].shape[0]

@@ -31,6 +31,8 @@ from sp_drake.data.format import read_manifest
 from sp_drake.data.validate import validate_dataset
 from sp_drake.errors import SPError
 from sp_drake.esp.config import EspConfig, load_esp_config
+from sp_drake.esp.policy_memory import ARM_JOINTS
+from sp_drake.planning.arm_mpc import ArmMPC
 from sp_drake.esp.episodes import Episode, EpisodeSet, load_episodes, save_episodes
 from sp_drake.image_io import read_rgb
 from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig, read_model, write_model
@@ -110,6 +112,8 @@ def test_typed_yaml_files_load_valid_or_refuse(valid_yaml, data):
         assert isinstance(loaded.model, ModelConfig) and loaded.lr > 0
     else:
         loaded.check()  # what was loaded passes its own checks again
+    if kind == "esp":  # a loaded config builds its arm controller
+        ArmMPC(ARM_JOINTS, [-1.0] * len(ARM_JOINTS), [1.0] * len(ARM_JOINTS), loaded.mpc)
 
 
 @given(field=st.sampled_from(["lr", "batch_size", "warmup_steps", "seed", "epochs", "model",
@@ -120,6 +124,17 @@ def test_train_config_from_any_value(field, value):
     except SPError:
         return
     assert config.batch_size >= 1 and config.lr > 0 and math.isfinite(config.lr)
+
+
+def test_a_bad_arm_controller_section_is_refused_at_load(tmp_path):
+    bad = tmp_path / "esp.yaml"
+    for text, message in [("mpc: {horizon: 0}", "horizon >= 1"),
+                          ("mpc: {velocity_limits: {arm: 0}}", "velocity limits must be"),
+                          ("mpc: {acceleration_limits: {joint_wrist_pitch: -1}}",
+                           "acceleration limits must be")]:
+        bad.write_text(text + "\n")
+        with pytest.raises(SPError, match=message):
+            load_esp_config(bad)
 
 
 def test_the_issues_examples_are_refused_with_their_field(tmp_path):

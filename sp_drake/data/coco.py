@@ -67,10 +67,15 @@ def _bbox(mask: np.ndarray) -> list[int]:
 
 
 def export_coco(root, out) -> dict[str, int]:
-    """Write every split of the dataset at `root` as records under `out`; counts by split."""
-    root, out = Path(root), Path(out)
+    """Write every split of the dataset at `root` as records under `out` (a new or empty
+    folder); counts by split. Like an import, it is written whole or not at all."""
+    root = Path(root)
     read_info(root)
     records = read_manifest(root)
+    return _into_new_folder(Path(out), "export", lambda tmp: _export_into(root, records, tmp))
+
+
+def _export_into(root: Path, records: list[dict], out: Path) -> dict[str, int]:
     counts = {}
     for split in SPLITS:
         rows = []
@@ -139,20 +144,26 @@ def import_coco(records_root, out) -> int:
     `out` (a new or empty folder) in this project's format; returns the number of samples.
     It is written into a hidden sibling and renamed into place once whole, so a bad
     record leaves nothing behind."""
-    src, out = Path(records_root), Path(out)
+    src = Path(records_root)
+    return _into_new_folder(Path(out), "import", lambda tmp: _import_into(src, tmp))
+
+
+def _into_new_folder(out: Path, verb: str, build):
+    """`build(folder)` into a hidden sibling of `out`, renamed to `out` once it returned;
+    on any failure nothing is left behind. `out` must be new or an empty folder."""
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        raise DatasetError(f"{out} already exists and is not an empty folder; import into a "
+        raise DatasetError(f"{out} already exists and is not an empty folder; {verb} into a "
                            "new folder")
-    tmp = out.with_name(f".{out.name}.importing")
+    tmp = out.with_name(f".{out.name}.{verb}ing")
     shutil.rmtree(tmp, ignore_errors=True)
     try:
-        n = _import_into(src, tmp)
+        result = build(tmp)
         if out.exists():
             out.rmdir()
         tmp.rename(out)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    return n
+    return result
 
 
 # What a malformed record (a field missing or of the wrong type, a bad RLE) raises inside

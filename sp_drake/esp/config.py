@@ -5,8 +5,9 @@ HomeRobot's place heuristic where they give a number)."""
 from dataclasses import dataclass, field
 
 from sp_drake.errors import ConfigError
+from sp_drake.esp.policy_memory import ARM_JOINTS
 from sp_drake.perception.semantic_map import MapConfig
-from sp_drake.planning.arm_mpc import MPCConfig
+from sp_drake.planning.arm_mpc import MPCConfig, check_mpc_config
 from sp_drake.planning.base_controller import FollowerConfig
 from sp_drake.planning.base_planner import PlannerConfig
 from sp_drake.sim.render.cameras import CameraSpec
@@ -89,6 +90,7 @@ class EspConfig:
         self.map.check()
         self.planner.check()
         self.follower.check()
+        check_mpc_config(self.mpc, ARM_JOINTS)
         _check_explore(self.explore)
         _check_place(self.place)
         return self

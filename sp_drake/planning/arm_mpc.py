@@ -83,12 +83,10 @@ class ArmMPC:
 
     def __init__(self, joint_names, lower, upper, config: MPCConfig | None = None):
         self.config = config or MPCConfig()
-        _check_config(self.config)
         self.joint_names = tuple(joint_names)
+        self.velocity_limits, self.acceleration_limits = check_mpc_config(self.config,
+                                                                          self.joint_names)
         self.lower, self.upper = _check_limits(self.joint_names, lower, upper)
-        config, names = self.config, self.joint_names
-        self.velocity_limits = _per_joint(config.velocity_limits, names, "velocity")
-        self.acceleration_limits = _per_joint(config.acceleration_limits, names, "acceleration")
         n, N = len(self.joint_names), self.config.horizon
         self._n, self._N = n, N
         # Variables: positions q_0..q_N, velocities v_0..v_N, accelerations a_0..a_{N-1},
@@ -229,6 +227,16 @@ def _per_joint(limits: dict[str, float], names: tuple[str, ...], kind: str) -> n
     if not np.all(values > 0) or not np.all(np.isfinite(values)):
         raise ConfigError(f"MPCConfig {kind} limits must be finite and > 0; got {limits}")
     return values
+
+
+def check_mpc_config(config: MPCConfig, joint_names) -> tuple[np.ndarray, np.ndarray]:
+    """ConfigError unless `config` can drive `joint_names` (so a configuration file is
+    refused when it is loaded, not when a controller is first built); returns the velocity
+    and acceleration limits in joint order."""
+    _check_config(config)
+    names = tuple(joint_names)
+    return (_per_joint(config.velocity_limits, names, "velocity"),
+            _per_joint(config.acceleration_limits, names, "acceleration"))
 
 
 def _check_config(config: MPCConfig) -> None:

@@ -1,6 +1,7 @@
 """COCO RLE export/import round-trips exactly; official-style records import too."""
 
 import json
+import shutil
 
 import cv2
 import numpy as np
@@ -40,6 +41,25 @@ def test_export_then_import_is_exact(tiny_dataset, tmp_path):
         assert x.category == y.category
         assert r["camera_effects"] == original[r["id"]]["camera_effects"]
     assert any(r["camera_effects"] for r in read_manifest(tmp_path / "back"))
+
+
+def test_a_failed_export_leaves_nothing(tiny_dataset, tmp_path):
+    root, records = tiny_dataset
+    broken = tmp_path / "broken"
+    shutil.copytree(root, broken)
+    last = records[-1]  # the last sample written: the export fails after many files
+    (broken / last["files"]["depth"]).write_bytes(b"not an array")
+    with pytest.raises(DatasetError, match="cannot read"):
+        export_coco(broken, tmp_path / "coco")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["broken"]
+
+
+def test_export_refuses_a_folder_with_files(tiny_dataset, tmp_path):
+    (tmp_path / "coco").mkdir()
+    (tmp_path / "coco" / "keep.txt").write_text("mine")
+    with pytest.raises(DatasetError, match="not an empty folder"):
+        export_coco(tiny_dataset[0], tmp_path / "coco")
+    assert (tmp_path / "coco" / "keep.txt").read_text() == "mine"
 
 
 def test_official_style_records_import_and_load(tmp_path):

@@ -1,5 +1,9 @@
-"""Small studies made from synthetic images, and a real study server on a free port."""
+"""Small studies made from synthetic images, and a real study server on a free port:
+in a thread of the test process, or `sp-drake study serve` in a process of its own."""
 
+import signal
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -48,3 +52,32 @@ def server(tiny_study):
     yield srv
     srv.shutdown()
     thread.join(timeout=5)
+
+
+def serve_in_process(root) -> tuple[subprocess.Popen, str]:
+    """`sp-drake study serve` in its own process on a free port; (process, base URL)."""
+    proc = subprocess.Popen([sys.executable, "-m", "sp_drake.cli", "study", "serve",
+                             str(root), "--port", "0"], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True)
+    line = proc.stdout.readline()
+    assert "participants open http://127.0.0.1:" in line, line
+    return proc, line.split()[-1].rstrip("/")
+
+
+def stop_served(proc: subprocess.Popen) -> int:
+    """Ctrl-C, as a person stops it; its exit status (killed if it does not stop)."""
+    proc.send_signal(signal.SIGINT)
+    try:
+        return proc.wait(timeout=10)
+    finally:
+        proc.kill()
+        proc.stdout.close()
+
+
+@pytest.fixture
+def served_url(tiny_study):
+    """The base URL of the tiny study served by the CLI in its own process, so that the
+    test process runs no server threads."""
+    proc, url = serve_in_process(tiny_study.root)
+    yield url
+    stop_served(proc)

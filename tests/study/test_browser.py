@@ -1,5 +1,5 @@
 """A whole participation through the real page, in headless Debian chromium driven by
-selenium with the system chromedriver, against a real server on 127.0.0.1."""
+selenium with the system chromedriver, against `sp-drake study serve` on 127.0.0.1."""
 
 import shutil
 
@@ -62,8 +62,8 @@ def _submitted(driver, send):
     WebDriverWait(driver, 10).until(_gone(old))
 
 
-def test_a_whole_participation_through_the_page(server, tiny_study, browser):
-    browser.get(server.url + "/")
+def test_a_whole_participation_through_the_page(served_url, tiny_study, browser):
+    browser.get(served_url + "/")
     assert not any(m in browser.page_source for m in METHODS)
     browser.find_element(By.ID, "start").click()
     total = tiny_study.per_participant
@@ -92,13 +92,13 @@ def test_a_whole_participation_through_the_page(server, tiny_study, browser):
     answers = Store(tiny_study).answers()
     assert [a.ranking for a in answers] == [tuple(w) for w in wanted]
     # Back on the start page, the same browser is sent to its finished participation.
-    browser.get(server.url + "/")
+    browser.get(served_url + "/")
     assert "ranked all" in browser.find_element(By.ID, "done").text
     assert len(Store(tiny_study).answers()) == total
 
 
-def test_a_refused_answer_is_shown_and_nothing_is_stored(server, tiny_study, browser):
-    browser.get(server.url + "/")
+def test_a_refused_answer_is_shown_and_nothing_is_stored(served_url, tiny_study, browser):
+    browser.get(served_url + "/")
     browser.find_element(By.ID, "start").click()
     _wait_for_text(browser, "progress-text", "Photo 1 of")
     # Tamper with the page's state: a candidate ranked twice goes to the server.

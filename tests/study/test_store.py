@@ -2,15 +2,13 @@
 
 import os
 import signal
-import subprocess
-import sys
 from collections import Counter
 
 import numpy as np
 
 from sp_drake.study.assign import balanced_assignment
 from sp_drake.study.store import Store
-from tests.study.conftest import make_tiny_study
+from tests.study.conftest import make_tiny_study, serve_in_process, stop_served
 from tests.study.web_client import post_answer, request, start_participant
 
 
@@ -40,19 +38,9 @@ def test_the_same_seed_assigns_the_same_items(tmp_path):
            [second.assigned(second.start_participant()) for _ in range(3)]
 
 
-def _serve(root):
-    """`sp-drake study serve` in its own process on a free port; (process, base URL)."""
-    proc = subprocess.Popen([sys.executable, "-m", "sp_drake.cli", "study", "serve",
-                             str(root), "--port", "0"], stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True)
-    line = proc.stdout.readline()
-    assert "participants open http://127.0.0.1:" in line, line
-    return proc, line.split()[-1].rstrip("/")
-
-
 def test_kill_9_loses_no_acknowledged_answer_and_the_participant_resumes(tmp_path):
     study = make_tiny_study(tmp_path / "s", images=6, per_participant=4)
-    proc, base = _serve(study.root)
+    proc, base = serve_in_process(study.root)
     try:
         pid = start_participant(base)
         items = Store(study).assigned(pid)
@@ -67,7 +55,7 @@ def test_kill_9_loses_no_acknowledged_answer_and_the_participant_resumes(tmp_pat
         proc.stdout.close()
     # After the crash, what was acknowledged is on disk...
     assert [(a.item, a.ranking) for a in Store(study).answers()] == acknowledged
-    proc, base = _serve(study.root)
+    proc, base = serve_in_process(study.root)
     try:
         # ...and the participant's link resumes at their third image.
         status, _, html = request(f"{base}/p/{pid}")
@@ -76,9 +64,7 @@ def test_kill_9_loses_no_acknowledged_answer_and_the_participant_resumes(tmp_pat
             assert post_answer(base, pid, item, ["B", "A", "C"])[0] == 200
         assert 'id="done"' in request(f"{base}/p/{pid}")[2]
     finally:
-        proc.send_signal(signal.SIGINT)  # Ctrl-C: a clean stop
-        assert proc.wait(timeout=10) == 0
-        proc.stdout.close()
+        assert stop_served(proc) == 0  # Ctrl-C: a clean stop
     assert len(Store(study).answers()) == 4
 
 

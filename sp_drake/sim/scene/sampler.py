@@ -272,8 +272,14 @@ def _book_size(size, *, upright: bool) -> list[float]:
     return [t, w, h]
 
 
+def _check_seed(seed) -> None:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise SceneError(f"scene seed must be a non-negative integer, got {seed!r}")
+
+
 def sample_scene(seed: int, room_type: str | None = None) -> SceneSpec:
     """A scene for `seed` (and a room type, drawn from the seed when None)."""
+    _check_seed(seed)
     rng = np.random.default_rng(seed)
     look = np.random.default_rng(np.random.SeedSequence([seed, LOOK_STREAM]))
     if room_type is None:
@@ -317,6 +323,7 @@ def populate(scene: SceneSpec, counts: dict[str, int], seed: int) -> SceneSpec:
     """A copy of `scene` with its objects replaced by `counts` new ones on its furniture,
     placed by the same conventions (e.g. to put objects into a hand-made room)."""
     validate_scene(scene)
+    _check_seed(seed)
     for category in counts:
         check_object_category(category)
     layout = _Layout(np.random.default_rng(seed),

@@ -91,3 +91,9 @@ def test_bad_requests_raise():
         sample_scene(0, "garage")
     with pytest.raises(SPError, match="unknown object category"):
         populate(SceneSpec(), {"unicorn": 1}, seed=0)
+    for seed in (-1, 1.5, "3", True):
+        with pytest.raises(SPError, match="non-negative integer"):
+            sample_scene(seed)
+        with pytest.raises(SPError, match="non-negative integer"):
+            populate(sample_scene(0), {"book": 1}, seed=seed)
+    assert sample_scene(np.int64(0)) == sample_scene(0)
