@@ -20,6 +20,25 @@ def _at_least(args, minimum: int, *names: str) -> None:
             raise ConfigError(f"{flag} {value}: expected an integer >= {minimum}")
 
 
+def _add_executor_flags(parser, *, workers: int = 1) -> None:
+    """Where the batch's tasks run: local processes (default) or Ray."""
+    parser.add_argument("--workers", type=int, default=workers,
+                        help="local worker processes, or the CPUs of a Ray started here")
+    parser.add_argument("--executor", default="local", choices=["local", "ray"],
+                        help="local process pool, or one Ray task per unit of work")
+    parser.add_argument("--ray-address", dest="ray_address",
+                        help="--executor ray: join this cluster (default: RAY_ADDRESS, "
+                             "else start Ray on this machine)")
+
+
+def _executor(args):
+    from sp_drake.executor import Executor
+
+    _at_least(args, 1, "workers")
+    return Executor(kind=args.executor, workers=args.workers,
+                    address=args.ray_address).check()
+
+
 def _scene_sample(args) -> int:
     from sp_drake.sim.scene.sampler import sample_scene
     from sp_drake.sim.scene.scene_spec import save_scene
@@ -96,7 +115,7 @@ def _data_generate(args) -> int:
     from sp_drake.data.config import DatasetConfig, load_dataset_config
     from sp_drake.data.generate import count_table, generate_dataset
 
-    _at_least(args, 1, "workers")
+    executor = _executor(args)
     config = load_dataset_config(args.config) if args.config else DatasetConfig()
     for name in ("seed", "scenes"):
         if getattr(args, name) is not None:
@@ -109,7 +128,7 @@ def _data_generate(args) -> int:
         config.camera.height = args.height
     if args.no_camera_effects:
         config.camera_effects.enabled = False
-    records = generate_dataset(args.out, config, workers=args.workers,
+    records = generate_dataset(args.out, config, executor=executor,
                                progress=not args.quiet and sys.stderr.isatty())
     print(count_table(records))
     print(f"{len(records)} samples in {args.out}")
@@ -153,8 +172,9 @@ def _eval(args) -> int:
         raise ConfigError("eval needs --data, --method and --out (or --compare DIRS)")
     _at_least(args, 1, "limit")
     _at_least(args, 0, "seed")
+    executor = _executor(args)
     from sp_drake.data.dataset import SPDataset
-    from sp_drake.evaluation import evaluate
+    from sp_drake.evaluation_shards import evaluate_split
     from sp_drake.perception.methods import make_method
     from sp_drake.report import write_report
 
@@ -165,12 +185,12 @@ def _eval(args) -> int:
         options = {"seed": args.seed}
     elif args.method == "clip-unet":
         options = {"checkpoint": args.checkpoint}
-    method = make_method(args.method, **options)
+    make_method(args.method, **options)  # a bad option fails here, before any task
     dataset = SPDataset(args.data, args.split)
     n = len(dataset) if args.limit is None else min(args.limit, len(dataset))
-    samples = (dataset.raw(i) for i in range(n))
-    evaluation = evaluate(method, samples, mode=args.mode,
-                          progress=not args.quiet and sys.stderr.isatty())
+    evaluation = evaluate_split(args.method, options, args.data, args.split, n=n,
+                                mode=args.mode, executor=executor,
+                                progress=not args.quiet and sys.stderr.isatty())
     config = {"data": str(args.data), "split": args.split, "method": args.method,
               "options": {k: str(v) for k, v in options.items()}, "mode": args.mode,
               "images": n}
@@ -271,7 +291,7 @@ def _inpaint_build(args) -> int:
     from sp_drake.data.inpaint.config import InpaintConfig
     from sp_drake.data.validate import validate_dataset
 
-    _at_least(args, 1, "workers")
+    executor = _executor(args)
     config = InpaintConfig(seed=args.seed, inpainter=args.inpainter,
                            inpaint_weights=args.inpaint_weights or "", enhance=args.enhance,
                            enhance_weights=args.enhance_weights or "", dilate=args.dilate,
@@ -280,7 +300,7 @@ def _inpaint_build(args) -> int:
                            targets_per_image=args.targets_per_image,
                            val_fraction=args.val_fraction, splits=args.splits)
     s = build_dataset(args.out, config, images=args.images, annotations=args.annotations,
-                      from_sim=args.from_sim, workers=args.workers,
+                      from_sim=args.from_sim, executor=executor,
                       progress=not args.quiet and sys.stderr.isatty())
     print(f"{s['sources']} source images: {s['ok']} used, {s['skipped']} without objects to "
           f"remove, {s['failed']} failed; {s['samples']} samples in {args.out}")
@@ -322,15 +342,16 @@ def _esp_run(args) -> int:
     from sp_drake.esp.episodes import load_episodes
     from sp_drake.esp.summary import write_summary
 
-    _at_least(args, 1, "limit", "workers")
+    _at_least(args, 1, "limit")
     _at_least(args, 0, "seed")
+    executor = _executor(args)
     episodes = load_episodes(args.episodes)
     if args.limit is not None:
         episodes.episodes = episodes.episodes[:args.limit]
     config = load_esp_config(args.config) if args.config else EspConfig()
     options = _esp_options(args)
     run_batch(episodes, method_name=args.sp_method, out=args.out, method_options=options,
-              workers=args.workers, config=config,
+              executor=executor, config=config,
               progress=not args.quiet and sys.stderr.isatty())
     if args.meshcat_episode:
         from pydrake.geometry import StartMeshcat
@@ -450,7 +471,7 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--config", help="YAML of DatasetConfig fields; the flags below override it")
     gen.add_argument("--scenes", type=int, help="default 200")
     gen.add_argument("--seed", type=int, help="default 0")
-    gen.add_argument("--workers", type=int, default=1)
+    _add_executor_flags(gen)
     gen.add_argument("--splits", type=float, nargs=3, metavar=("TRAIN", "VAL", "TEST"),
                      help="scene fractions per split (default 0.8 0.1 0.1)")
     gen.add_argument("--width", type=int, help="default 320")
@@ -485,6 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--mode", default="paper", choices=["paper", "official"])
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--limit", type=int, default=None, help="score the first N samples")
+    _add_executor_flags(ev)
     ev.add_argument("--quiet", action="store_true")
     ev.add_argument("--compare", nargs="+", metavar="REPORT_DIR",
                     help="print one table across report folders instead")
@@ -559,7 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="photos: share of images put in the val split")
     ib.add_argument("--splits", nargs="+", default=["train", "val", "test"],
                     choices=["train", "val", "test"], help="--from-sim: source splits used")
-    ib.add_argument("--workers", type=int, default=2)
+    _add_executor_flags(ib, workers=2)
     ib.add_argument("--seed", type=int, default=0)
     ib.add_argument("--quiet", action="store_true", help="no progress bar")
     ib.set_defaults(func=_inpaint_build)
@@ -592,7 +614,7 @@ def _add_esp(sub) -> None:
     run.add_argument("--detector", default="realistic", choices=("perfect", "realistic"),
                      help="prior-detector's simulated detector")
     run.add_argument("--seed", type=int, default=0)
-    run.add_argument("--workers", type=int, default=1)
+    _add_executor_flags(run)
     run.add_argument("--limit", type=int, default=None, help="only the first N episodes")
     run.add_argument("--meshcat-episode", default=None,
                      help="also record this episode in Meshcat (HTML under meshcat/)")

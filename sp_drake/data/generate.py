@@ -1,13 +1,12 @@
-"""Generate a dataset: run `generate_scene` for every scene not yet complete, in worker
-processes, then rebuild the manifest. Running the same command again after a crash or a
-kill finishes the job: complete scenes (those with a part) are kept, the rest redone.
+"""Generate a dataset: run `generate_scene` for every scene not yet complete, one task per
+scene on an `Executor` (local processes or Ray), then rebuild the manifest. Running the
+same command again after a crash or a kill finishes the job: complete scenes (those with
+a part) are kept, the rest redone.
 """
 
 import json
 import logging
-import multiprocessing
 from collections import Counter
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from tqdm import tqdm
@@ -15,8 +14,9 @@ from tqdm import tqdm
 from sp_drake.data.config import DatasetConfig
 from sp_drake.data.format import (part_path, read_info, read_parts, write_info,
                                   write_manifest)
-from sp_drake.data.scene_samples import generate_scene
+from sp_drake.data.scene_samples import generate_scene, record_failed_scene
 from sp_drake.errors import DatasetError
+from sp_drake.executor import Executor, TaskCost, run_tasks
 from sp_drake.vocabulary import OBJECT_CATEGORIES
 
 logger = logging.getLogger(__name__)
@@ -38,34 +38,37 @@ def pending_scenes(root: Path, config: DatasetConfig) -> list[int]:
     return [i for i in range(config.scenes) if not part_path(root, i).is_file()]
 
 
-def _generate_one(args):
-    config, scene_id, root = args
+# A scene's renders: one core, and the VTK scene plus its samples in memory.
+SCENE_COST = TaskCost(cpus=1, memory_mb=1500)
+
+
+def _generate_one(_, job):
+    config, scene_id, root = job
     part = generate_scene(config, scene_id, root)
-    return scene_id, part["status"], len(part["samples"])
+    return part["status"], len(part["samples"])
 
 
 def generate_dataset(root, config: DatasetConfig, *, workers: int = 1,
-                     progress: bool = True) -> list[dict]:
-    """Generate (or finish) the dataset at `root`; returns the manifest records."""
+                     executor: Executor | None = None, progress: bool = True) -> list[dict]:
+    """Generate (or finish) the dataset at `root` on `executor` (default: `workers` local
+    processes); returns the manifest records."""
     root = Path(root)
     config.check()
+    executor = (executor or Executor(workers=workers)).check()
     _check_or_write_info(root, config)
     todo = pending_scenes(root, config)
     bar = tqdm(total=config.scenes, initial=config.scenes - len(todo), unit="scene",
                desc="generating", disable=not progress)
+
+    def lost(job, reason: str) -> None:
+        record_failed_scene(config, job[1], root, f"task failed: {reason}")
+        bar.update(1)
+
     jobs = [(config, i, str(root)) for i in todo]
-    if workers <= 1:
-        for job in jobs:
-            _, status, n = _generate_one(job)
-            bar.update(1)
-            bar.set_postfix(last=f"{n} samples" if status == "ok" else "failed")
-    else:
-        context = multiprocessing.get_context("spawn")  # VTK and Drake are not fork-safe
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            for future in as_completed([pool.submit(_generate_one, job) for job in jobs]):
-                _, status, n = future.result()
-                bar.update(1)
-                bar.set_postfix(last=f"{n} samples" if status == "ok" else "failed")
+    for _, (status, n) in run_tasks(_generate_one, jobs, executor=executor, on_failure=lost,
+                                    cost=SCENE_COST):
+        bar.update(1)
+        bar.set_postfix(last=f"{n} samples" if status == "ok" else "failed")
     bar.close()
     return rebuild_manifest(root)
 

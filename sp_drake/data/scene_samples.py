@@ -66,16 +66,20 @@ def _views(renderer: SceneRenderer, scene, config: DatasetConfig, rng) -> list:
     return views + random_viewpoints(scene, v, v.random_views_per_scene, rng)
 
 
+def _new_part(config: DatasetConfig, scene_id: int) -> dict:
+    return {"scene_id": scene_id, "scene_seed": scene_seed(config, scene_id),
+            "room_type": ROOM_TYPES[scene_id % len(ROOM_TYPES)],
+            "split": split_of(config, scene_id), "status": "ok", "error": "", "samples": [],
+            "dropped_train_samples": 0}
+
+
 def generate_scene(config: DatasetConfig, scene_id: int, root) -> dict:
     """Render and write every sample of scene `scene_id`; returns the scene's part (also
     written to disk, last). A scene that cannot be laid out or rendered is recorded as
     failed, not raised."""
     root = Path(root)
-    seed = scene_seed(config, scene_id)
-    room_type = ROOM_TYPES[scene_id % len(ROOM_TYPES)]
-    part = {"scene_id": scene_id, "scene_seed": seed, "room_type": room_type,
-            "split": split_of(config, scene_id), "status": "ok", "error": "", "samples": [],
-            "dropped_train_samples": 0}
+    part = _new_part(config, scene_id)
+    seed, room_type = part["scene_seed"], part["room_type"]
     out = scene_dir(root, scene_id)
     shutil.rmtree(out, ignore_errors=True)  # leftovers of an interrupted run
     try:
@@ -83,9 +87,16 @@ def generate_scene(config: DatasetConfig, scene_id: int, root) -> dict:
             config, scene_id, seed, room_type, part["split"], root)
     except (SPError, RuntimeError) as e:
         logger.warning("scene %d (seed %d) failed and is skipped: %s", scene_id, seed, e)
-        shutil.rmtree(out, ignore_errors=True)
-        part.update(status="failed", error=f"{type(e).__name__}: {e}", samples=[])
+        return record_failed_scene(config, scene_id, root, f"{type(e).__name__}: {e}")
     write_part(root, scene_id, part)
+    return part
+
+
+def record_failed_scene(config: DatasetConfig, scene_id: int, root, reason: str) -> dict:
+    """Write scene `scene_id` as failed (no samples) with `reason`; returns its part."""
+    shutil.rmtree(scene_dir(Path(root), scene_id), ignore_errors=True)
+    part = {**_new_part(config, scene_id), "status": "failed", "error": reason}
+    write_part(Path(root), scene_id, part)
     return part
 
 

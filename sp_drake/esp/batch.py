@@ -1,5 +1,6 @@
-"""Running many eSP episodes: a process pool, one JSON and one map PNG per episode written
-as each finishes, reruns that skip finished episodes, and an optional Meshcat recording.
+"""Running many eSP episodes: one task per episode on an `Executor` (local processes or
+Ray), one JSON and one map PNG per episode written as each finishes, reruns that skip
+finished episodes, and an optional Meshcat recording.
 
 Layout under the output folder: ``episodes/<method>/<episode id>.json``,
 ``maps/<method>/<episode id>.png``, ``meshcat/<method>/<episode id>.html``, and the
@@ -8,7 +9,6 @@ tables of `esp.summary`.
 
 import json
 import logging
-import multiprocessing
 import os
 from dataclasses import asdict
 from pathlib import Path
@@ -18,8 +18,9 @@ from tqdm import tqdm
 from sp_drake.errors import ConfigError
 from sp_drake.esp.config import EspConfig
 from sp_drake.esp.episode_map import write_episode_figure
-from sp_drake.esp.episode_run import run_episode
+from sp_drake.esp.episode_run import EpisodeResult, run_episode
 from sp_drake.esp.episodes import EpisodeSet
+from sp_drake.executor import Executor, TaskCost, run_tasks
 from sp_drake.files import atomic_write_text
 from sp_drake.perception.methods import METHOD_NAMES, make_method
 from sp_drake.perception.surface_oracle import SurfaceOracle
@@ -66,31 +67,47 @@ def run_and_write(episode, method, *, method_name: str, out, config: EspConfig,
     return record
 
 
-_WORKER: dict = {}
+def record_lost(episode, *, method_name: str, out, reason: str) -> dict:
+    """Write `episode` as an ``error`` episode whose task never finished (its worker was
+    lost for good, or the task raised); returns the JSON's content."""
+    record = asdict(EpisodeResult(
+        episode_id=episode.episode_id, scene_id=episode.scene_id, room_type=episode.room_type,
+        category=episode.category, method=method_name, failure="error",
+        reason=f"task failed: {reason}"))
+    atomic_write_text(result_path(out, method_name, episode.episode_id),
+                      json.dumps(record, indent=1, default=float))
+    return record
 
 
-def _init_worker(method_name: str, options: dict, config: EspConfig, threads: int) -> None:
+# An episode: one core, the Drake diagram with the Stretch's meshes and an SP model.
+EPISODE_COST = TaskCost(cpus=1, memory_mb=2500)
+
+
+def _worker_state(method_name: str, options: dict, config: EspConfig, threads: int) -> dict:
+    """Built once per worker process: the SP method (a model loads once)."""
     try:
         import torch
 
         torch.set_num_threads(threads)
     except ImportError:
         pass
-    _WORKER.update(method=make_esp_method(method_name, **options), name=method_name,
-                   config=config)
+    return {"method": make_esp_method(method_name, **options), "name": method_name,
+            "config": config}
 
 
-def _work(args) -> dict:
-    episode, out = args
-    return run_and_write(episode, _WORKER["method"], method_name=_WORKER["name"], out=out,
-                         config=_WORKER["config"])
+def _work(state: dict, job) -> dict:
+    episode, out = job
+    return run_and_write(episode, state["method"], method_name=state["name"], out=out,
+                         config=state["config"])
 
 
 def run_batch(episodes: EpisodeSet, *, method_name: str, out, method_options=None,
-              workers: int = 1, config: EspConfig | None = None,
-              progress: bool = True) -> list[dict]:
-    """Run every episode not finished yet under `out`; returns the new records."""
+              workers: int = 1, executor: Executor | None = None,
+              config: EspConfig | None = None, progress: bool = True) -> list[dict]:
+    """Run every episode not finished yet under `out` on `executor` (default: `workers`
+    local processes); returns the new records."""
     config = (config or EspConfig()).check()
+    executor = (executor or Executor(workers=workers)).check()
     options = dict(method_options or {})
     make_esp_method(method_name, **options)  # a bad name or option fails before any work
     todo = [e for e in episodes.episodes if not finished(out, method_name, e.episode_id)]
@@ -100,18 +117,19 @@ def run_batch(episodes: EpisodeSet, *, method_name: str, out, method_options=Non
     records = []
     bar = tqdm(total=len(todo), desc=f"eSP {method_name}", unit="episode",
                disable=not progress)
-    threads = max(1, (os.cpu_count() or 1) // max(1, workers))
-    if workers <= 1:
-        _init_worker(method_name, options, config, threads)
-        for episode in todo:
-            records.append(_work((episode, out)))
-            bar.update()
-    else:
-        context = multiprocessing.get_context("spawn")
-        with context.Pool(workers, initializer=_init_worker,
-                          initargs=(method_name, options, config, threads)) as pool:
-            for record in pool.imap_unordered(_work, [(e, out) for e in todo]):
-                records.append(record)
-                bar.update()
+    # torch threads per worker: the cores a local worker shares, or what a Ray task holds
+    threads = (max(1, (os.cpu_count() or 1) // executor.workers) if executor.kind == "local"
+               else max(1, int(EPISODE_COST.cpus)))
+
+    def lost(job, reason: str) -> None:
+        records.append(record_lost(job[0], method_name=method_name, out=out, reason=reason))
+        bar.update()
+
+    for _, record in run_tasks(_work, [(e, out) for e in todo], executor=executor,
+                               setup=_worker_state,
+                               setup_args=(method_name, options, config, threads),
+                               on_failure=lost, cost=EPISODE_COST):
+        records.append(record)
+        bar.update()
     bar.close()
     return records

@@ -1,5 +1,6 @@
 """Build (or finish) an inpainted dataset: run `pipeline.process_image` for every source
-image without a part, in worker processes, then rebuild the manifest. The unit of
+image without a part, as tasks on an `Executor` (local processes or Ray), then rebuild
+the manifest. The unit of
 completion is one source image (its part is written last), so running the same command
 again after a crash or a kill finishes the job; other options on the same root are refused.
 
@@ -10,8 +11,6 @@ Jobs group source images (all views of one scene share a renderer; photos go
 import hashlib
 import json
 import logging
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from tqdm import tqdm
@@ -21,9 +20,10 @@ from sp_drake.data.inpaint.config import InpaintConfig
 from sp_drake.data.inpaint.detectors import CocoAnnotations, LabelDetector, PassThroughSegmenter
 from sp_drake.data.inpaint.enhancers import make_enhancer
 from sp_drake.data.inpaint.inpainters import make_inpainter
-from sp_drake.data.inpaint.pipeline import Stages, process_image
+from sp_drake.data.inpaint.pipeline import Stages, process_image, record_failed_source
 from sp_drake.data.inpaint.sources import PhotoLoader, SimLoader, list_photos, list_sim_views
 from sp_drake.errors import ConfigError, DatasetError
+from sp_drake.executor import Executor, TaskCost, run_tasks
 
 log = logging.getLogger(__name__)
 
@@ -39,7 +39,11 @@ def _stages(config: InpaintConfig, detector, segmenter) -> Stages:
                              for e in config.enhance])
 
 
-def _run_job(job) -> list[tuple[str, int]]:
+# A job's images (a scene's views share its renderer): one core, the renderer and images.
+JOB_COST = TaskCost(cpus=1, memory_mb=1500)
+
+
+def _run_job(_, job) -> list[tuple[str, int]]:
     """Process one group of sources; (status, samples) per source."""
     config, root, mode, where, detector, segmenter, items = job
     stages = _stages(config, detector, segmenter)
@@ -66,13 +70,15 @@ def _check_or_write_info(root: Path, wanted: dict) -> None:
 
 def build_dataset(root, config: InpaintConfig, *, images=None, annotations=None,
                   from_sim=None, detector=None, segmenter=None, workers: int = 1,
-                  progress: bool = True) -> dict:
+                  executor: Executor | None = None, progress: bool = True) -> dict:
     """Build the dataset at `root` from a photo folder (`images`, objects from a COCO
     `annotations` file or a `detector` of your own) or from a simulated dataset
-    (`from_sim`); returns `summary(root)`. A `detector` or `segmenter` of your own goes
-    to the worker processes, so with `workers` > 1 it must pickle."""
+    (`from_sim`); returns `summary(root)`, on `executor` (default: `workers` local
+    processes). A `detector` or `segmenter` of your own goes to the worker processes, so
+    with more than one worker it must pickle."""
     root = Path(root)
     config.check()
+    executor = (executor or Executor(workers=workers)).check()
     if (images is None) == (from_sim is None):
         raise ConfigError("give either a photo folder (--images) or a simulated dataset "
                           "(--from-sim)")
@@ -111,18 +117,15 @@ def build_dataset(root, config: InpaintConfig, *, images=None, annotations=None,
     bar = tqdm(total=len(sources), initial=len(sources) - len(todo), unit="image",
                desc="inpainting", disable=not progress)
 
-    def done(results):
+    def lost(job, reason: str) -> None:
+        for index, source in job[-1]:
+            record_failed_source(source, index, root, f"task failed: {reason}")
+        bar.update(len(job[-1]))
+
+    for _, results in run_tasks(_run_job, jobs, executor=executor, on_failure=lost,
+                                cost=JOB_COST):
         bar.update(len(results))
         bar.set_postfix(samples=sum(n for _, n in results))
-
-    if workers <= 1:
-        for job in jobs:
-            done(_run_job(job))
-    else:
-        context = multiprocessing.get_context("spawn")  # VTK and Drake are not fork-safe
-        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            for future in as_completed([pool.submit(_run_job, job) for job in jobs]):
-                done(future.result())
     bar.close()
     parts = sorted(read_parts(root), key=lambda p: p["scene_id"])
     write_manifest(root, [r for p in parts for r in p["samples"]])

@@ -101,17 +101,27 @@ def process_image(loader, source: SourceImage, index: int, config: InpaintConfig
     part; returns the part. A source that cannot be read or processed is recorded as
     failed, not raised."""
     root = Path(root)
-    part = {"scene_id": index, "source": source.key, "split": source.split, "status": "ok",
-            "error": "", "samples": [], "filter": []}
-    out = scene_dir(root, index)
-    shutil.rmtree(out, ignore_errors=True)  # leftovers of an interrupted run
+    part = _new_part(source, index)
+    shutil.rmtree(scene_dir(root, index), ignore_errors=True)  # an interrupted run's leftovers
     try:
         _process(loader.load(source), index, config, stages, root, part)
     except (SPError, RuntimeError) as e:
         log.warning("source %s failed and is skipped: %s", source.key, e)
-        shutil.rmtree(out, ignore_errors=True)
-        part.update(status="failed", error=f"{type(e).__name__}: {e}", samples=[], filter=[])
+        return record_failed_source(source, index, root, f"{type(e).__name__}: {e}")
     write_part(root, index, part)
+    return part
+
+
+def _new_part(source: SourceImage, index: int) -> dict:
+    return {"scene_id": index, "source": source.key, "split": source.split, "status": "ok",
+            "error": "", "samples": [], "filter": []}
+
+
+def record_failed_source(source: SourceImage, index: int, root, reason: str) -> dict:
+    """Write source image `index` as failed (no samples) with `reason`; returns its part."""
+    shutil.rmtree(scene_dir(Path(root), index), ignore_errors=True)
+    part = {**_new_part(source, index), "status": "failed", "error": reason}
+    write_part(Path(root), index, part)
     return part
 
 

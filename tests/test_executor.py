@@ -1,0 +1,111 @@
+"""The executor seam with local processes: the same results in process and in a pool,
+state built once per worker, failures recorded without stopping the batch, and a worker
+killed with SIGKILL retried."""
+
+import os
+import signal
+
+import pytest
+
+from sp_drake.errors import ConfigError, SPError
+from sp_drake.executor import Executor, run_tasks
+
+
+def square(_, job):
+    return job * job
+
+
+def pid_state():
+    return os.getpid()
+
+
+def report_state(state, job):
+    return state, os.getpid()
+
+
+def fail_on_three(_, job):
+    if job == 3:
+        raise ValueError("three is refused")
+    return job
+
+
+def die_once(_, job):
+    """SIGKILL its own worker the first time it sees job 2 (a marker file says so)."""
+    value, marker = job
+    if value == 2 and not os.path.exists(marker):
+        open(marker, "w").close()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return value
+
+
+def always_die(_, job):
+    os.kill(os.getpid(), signal.SIGKILL)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_every_job_runs_once_in_process_and_in_a_pool(workers):
+    done = list(run_tasks(square, range(7), executor=Executor(workers=workers)))
+    assert sorted(done) == [(j, j * j) for j in range(7)]
+
+
+def test_setup_is_built_once_per_worker_process():
+    seen = [r for _, r in run_tasks(report_state, range(6), setup=pid_state,
+                                    executor=Executor(workers=2))]
+    assert all(state == pid for state, pid in seen)  # each task saw its own worker's state
+    assert os.getpid() not in {pid for _, pid in seen}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failing_task_is_recorded_and_the_batch_goes_on(workers):
+    failed = []
+    done = list(run_tasks(fail_on_three, range(5), executor=Executor(workers=workers),
+                          on_failure=lambda job, reason: failed.append((job, reason))))
+    assert sorted(j for j, _ in done) == [0, 1, 2, 4]
+    assert failed == [(3, "ValueError: three is refused")]
+    with pytest.raises(SPError, match="1 of 5 tasks failed; the first: ValueError"):
+        list(run_tasks(fail_on_three, range(5), executor=Executor(workers=workers)))
+
+
+def test_a_killed_worker_is_retried(tmp_path):
+    marker = str(tmp_path / "killed")
+    done = list(run_tasks(die_once, [(v, marker) for v in range(5)],
+                          executor=Executor(workers=2)))
+    assert os.path.exists(marker)  # a worker really died
+    assert sorted(j[0] for j, _ in done) == list(range(5))
+
+
+def test_a_task_that_always_kills_its_worker_fails_after_its_retries():
+    failed = []
+    done = list(run_tasks(always_die, [0], executor=Executor(workers=2, max_retries=1),
+                          on_failure=lambda job, reason: failed.append(reason)))
+    assert done == [] and failed == ["worker lost 2 times"]
+
+
+@pytest.mark.parametrize("executor, message", [
+    (Executor(kind="spark"), "expected one of local, ray"),
+    (Executor(workers=0), "workers 0"),
+    (Executor(max_retries=-1), "max_retries -1"),
+    (Executor(address="ray://head:10001"), "for the ray executor")])
+def test_bad_executors_are_refused(executor, message):
+    with pytest.raises(ConfigError, match=message):
+        list(run_tasks(square, [1], executor=executor))
+
+
+def test_an_evaluation_in_shards_is_the_evaluation_in_one_go(tiny_dataset):
+    from sp_drake.data.dataset import SPDataset
+    from sp_drake.evaluation import evaluate
+    from sp_drake.evaluation_shards import evaluate_split
+    from sp_drake.perception.methods import make_method
+
+    root, _ = tiny_dataset
+    dataset = SPDataset(root, "train")
+    whole = evaluate(make_method("random", seed=3), (dataset.raw(i)
+                                                     for i in range(len(dataset))))
+    sharded = evaluate_split("random", {"seed": 3}, root, "train", n=len(dataset),
+                             shard_size=2, executor=Executor(workers=2))
+
+    def scores(e):  # repr: NaN (an undefined figure) equals NaN
+        return [repr((r.sample_id, r.target, r.surfaces, r.receptacles)) for r in e.results]
+
+    assert len(dataset) > 2 and scores(sharded) == scores(whole)
+    assert [x.sample_id for x in sharded.examples] == [x.sample_id for x in whole.examples]
