@@ -201,11 +201,13 @@ def _eval(args) -> int:
 
 
 def _train(args) -> int:
+    import os
     from dataclasses import replace
 
     from sp_drake.training import TrainConfig, train
     from sp_drake.training_config import load_train_config
 
+    _at_least(args, 1, "nproc")
     config = load_train_config(args.config) if args.config else TrainConfig()
     model = {key: getattr(args, key) for key in ("encoder", "text_encoder", "clip_weights")
              if getattr(args, key) is not None}
@@ -215,8 +217,9 @@ def _train(args) -> int:
                                                  "batch_size", "lr", "max_steps", "seed")
              if getattr(args, key) is not None}
     config = replace(config, model=replace(config.model, **model), **flags)
-    run = train(config, resume=args.resume, progress=not args.quiet)
-    print(f"trained: {run} (best model in {run / 'best'}, log in {run / 'log.csv'})")
+    run = train(config, resume=args.resume, progress=not args.quiet, nproc=args.nproc)
+    if os.environ.get("RANK", "0") == "0":  # under torchrun, rank 0 reports
+        print(f"trained: {run} (best model in {run / 'best'}, log in {run / 'log.csv'})")
     return 0
 
 
@@ -530,6 +533,9 @@ def build_parser() -> argparse.ArgumentParser:
                     choices=["learned", "clip", "sentence"])
     tr.add_argument("--clip-weights", dest="clip_weights",
                     help="local open_clip/OpenAI RN50 weights file (clip encoders)")
+    tr.add_argument("--nproc", type=int, default=1,
+                    help="train with DDP on N local processes (batch size stays the global "
+                         "batch; under torchrun leave it out)")
     tr.add_argument("--quiet", action="store_true")
     tr.set_defaults(func=_train)
 

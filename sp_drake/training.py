@@ -8,6 +8,11 @@ read). The run is a pure function of its config: sample order and augmentation d
 (seed, epoch, index), the learning rate from the step, so `resume` continues exactly.
 Validation scores the prediction at the model's input size (maps resized nearest), a
 training-time monitor; `sp_drake.evaluation` gives the paper's figures at native size.
+
+DDP (`train(..., nproc=N)`, or N processes started by torchrun): `batch_size` stays the
+global batch; each rank trains on its slice of every batch of `epoch_batches`, the loss and
+BatchNorm statistics are those of the global batch, and rank 0 alone validates, logs and
+writes (see `train`).
 """
 
 import io
@@ -24,6 +29,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
+import torch.distributed as dist
 from safetensors import SafetensorError
 from safetensors.torch import load_file, save
 from torch.utils.data import DataLoader, Dataset
@@ -36,6 +42,8 @@ from sp_drake.files import atomic_write_bytes, atomic_write_text
 from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, read_model, use_bf16,
                                            write_model)
 from sp_drake.training_config import BALANCE_MODES, TrainConfig
+from sp_drake.training_ddp import (distributed, launch, process_group, rank_slices,
+                                   world_size, wrap_ddp)
 from sp_drake.training_losses import dice_loss, placement_loss
 from sp_drake.vocabulary import FLOOR_OBJECTS
 
@@ -293,17 +301,44 @@ def _write_log(out: Path, history: list[dict]) -> None:
     atomic_write_bytes(out / "log.png", buf.getvalue())
 
 
-def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -> Path:
+def train(config: TrainConfig, *, resume: bool = False, progress: bool = True,
+          nproc: int = 1) -> Path:
     """Train (or, with `resume`, continue the run in `config.out`); returns the run folder.
     `config.init` starts from a saved model's weights (fine-tuning, fresh optimiser).
     A frozen encoder runs without autograd (the encoders do so themselves) and keeps its
-    BatchNorm in eval mode; only the trainable parameters are optimised and clipped."""
+    BatchNorm in eval mode; only the trainable parameters are optimised and clipped.
+
+    `nproc` > 1 trains with DDP on that many local processes (gloo on 127.0.0.1); in a
+    process started by torchrun (WORLD_SIZE > 1 in the environment) or one whose process
+    group is already initialised, this process is one rank of such a run. `batch_size` is
+    the global batch and must divide by the number of ranks. Rank 0 alone validates, logs,
+    shows the bar and writes `best/`, the checkpoints (of the unwrapped model: they load
+    as a one-process run's) and the log; the others wait for it. On resume every rank reads
+    the latest checkpoint and continues at its (epoch, batch). One process: the run is
+    exactly as without DDP."""
+    world = world_size(nproc)
+    if world > 1 and config.batch_size % world:
+        raise ConfigError(f"train config: batch_size {config.batch_size}: expected a multiple "
+                          f"of the {world} DDP processes (each takes an equal slice of "
+                          "every batch)")
+    if nproc > 1:
+        return launch(config, resume=resume, progress=progress, nproc=nproc)
+    if world > 1 and not dist.is_initialized():
+        with process_group():
+            return _train_rank(config, resume, progress)
+    return _train_rank(config, resume, progress)
+
+
+def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
+    """The run on this process: all of it, or one DDP rank's part."""
+    rank, world = (dist.get_rank(), dist.get_world_size()) if distributed() else (0, 1)
+    main = rank == 0
     out = Path(config.out)
     bf16 = use_bf16(config.precision)
-    progress = progress and sys.stderr.isatty()
+    progress = progress and main and sys.stderr.isatty()
     torch.manual_seed(config.seed)
     ckpt = latest_checkpoint(out) if resume else None
-    if resume and ckpt is None:
+    if resume and ckpt is None and main:
         log.warning("resume: no checkpoint in %s; starting a new run", out)
     if ckpt is not None:
         model, meta, extra = read_checkpoint(ckpt)
@@ -316,11 +351,13 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
             raise CheckpointError(f"checkpoint {ckpt}: config.json lacks the run state "
                                   f"{missing} (not a training checkpoint)")
         state = {k: meta[k] for k in RUN_STATE}
-        log.info("resuming %s at step %d", ckpt, state["step"])
+        if main:
+            log.info("resuming %s at step %d", ckpt, state["step"])
     elif config.init:
         model, _ = read_model(config.init)
         config = replace(config, model=model.config)
-        log.info("fine-tuning from %s", config.init)
+        if main:
+            log.info("fine-tuning from %s", config.init)
     else:
         model = CLIPUNet(config.model)
     if ckpt is None:
@@ -328,10 +365,11 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
                  "loss_sum": 0.0, "loss_count": 0, "seconds": 0.0}
     optimizer = _build_optimizer(model, config)
     trainable = [p for p in model.parameters() if p.requires_grad]
-    log.info("%s encoder: %d trainable parameters; %d in the whole model",
-             model.config.encoder, sum(p.numel() for p in model.encoder.parameters()
-                                       if p.requires_grad),
-             sum(p.numel() for p in trainable))
+    if main:
+        log.info("%s encoder: %d trainable parameters; %d in the whole model",
+                 model.config.encoder, sum(p.numel() for p in model.encoder.parameters()
+                                           if p.requires_grad),
+                 sum(p.numel() for p in trainable))
     if ckpt is not None:
         try:
             optimizer.load_state_dict(extra["optimizer"])
@@ -341,6 +379,7 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
                                   f"this model ({str(e).splitlines()[0]})") from None
     if bf16:
         model = model.to(memory_format=torch.channels_last)
+    net, reduce = (wrap_ddp(model) if world > 1 else (model, None))
 
     size = tuple(config.model.input_size)
     train_src = SPDataset(config.data, "train", augment=config.augment and not config.preload,
@@ -359,6 +398,8 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
                  if config.preload else train_src)
     val_src = SPDataset(config.data, "val", size=size)
     n_val = len(val_src) if not config.val_limit else min(config.val_limit, len(val_src))
+    if not main:  # only rank 0 validates
+        n_val = 0
     val_idx = np.linspace(0, len(val_src) - 1, n_val).round().astype(int) if n_val else []
     val_set = InMemorySplit(val_src, sorted(set(val_idx)), augment=False, seed=0,
                             scoring=True, progress=progress)
@@ -377,9 +418,11 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
                                 config.balance)
         if not config.preload:  # SPDataset: a repeated draw repeats its augmentation
             batches = [[i % len(train_set) for i in b] for b in batches]
-        loader = DataLoader(train_set, batch_sampler=batches[state["batch"]:],
-                            num_workers=config.num_workers)
-        model.train()
+        batches = batches[state["batch"]:]
+        if world > 1:
+            batches = rank_slices(batches, rank, world)
+        loader = DataLoader(train_set, batch_sampler=batches, num_workers=config.num_workers)
+        net.train()
         for batch in loader:
             lr = learning_rate(state["step"], config, total)
             for group in optimizer.param_groups:
@@ -388,11 +431,11 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
             if bf16:
                 image = image.contiguous(memory_format=torch.channels_last)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-                logits = model(image, batch["category_id"])
+                logits = net(image, batch["category_id"])
             loss = placement_loss(logits, batch["target"][:, None], dice=config.dice,
                                   bce_weight=config.bce_weight,
                                   bce_pos_weight=config.bce_pos_weight,
-                                  focal_gamma=config.focal_gamma)
+                                  focal_gamma=config.focal_gamma, reduce=reduce)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             if config.grad_clip:
@@ -408,9 +451,13 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True) -
                 stop = True
                 break
         epoch_done = state["batch"] >= per_epoch
-        if epoch_done or stop:
+        if (epoch_done or stop) and main:
             _end_of_epoch(out, model, optimizer, config, state, val_set, bf16,
                           epoch_done, time.perf_counter() - t0)
+        if (epoch_done or stop) and world > 1:  # the others wait for rank 0's state
+            shared = [state]
+            dist.broadcast_object_list(shared, src=0)
+            state = shared[0]
     bar.close()
     return out
 
@@ -441,3 +488,4 @@ def _end_of_epoch(out: Path, model, optimizer, config: TrainConfig, state: dict,
     _write_log(out, state["history"])
     log.info("epoch %d step %d: %s", row["epoch"], state["step"],
              ", ".join(f"{k} {v:.4g}" for k, v in row.items() if isinstance(v, float)))
+
