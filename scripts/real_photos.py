@@ -65,7 +65,7 @@ def main() -> None:
         sheet = cv2.resize(sheet, None, fx=args.scale, fy=args.scale, interpolation=cv2.INTER_AREA)
     write_png(out, sheet)
     atomic_write_text(out.with_suffix(".json"), json.dumps(
-        {"checkpoint": placer.source, "objects": args.objects, "marked_share": shares},
+        {"checkpoint": args.checkpoint or "the shipped model", "objects": args.objects, "marked_share": shares},
         indent=2) + "\n")
     print(f"wrote {out} and {out.with_suffix('.json')} ({len(photos)} photos)")
 
