@@ -2,23 +2,29 @@
 local process pool (the same tasks, the same run), and a projection, on paper, of the wall
 time and node count for the paper's scale.
 
-Measured here, both executors with `--workers` CPUs:
-- overhead: `--tasks` no-op tasks through each executor after it started (start-up timed
-  apart): seconds per task, and the Ray / local ratio;
-- dataset generation: `--scenes` scenes of the default config (320x240) on each executor:
-  wall time, the ratio, seconds per scene and per sample on one core;
-- evaluation: the shipped model over that dataset's samples in shards: ms per image;
-- inpainting (`--from-sim`, the classical Telea inpainter, the noise-denoise enhancer):
-  seconds per source image.
-eSP episodes are not re-run: their per-episode cost is read from
-benchmarks/results/esp.json (`benchmarks/esp.py`). Writes benchmarks/results/scale.json.
+Measured here:
+- overhead: no-op tasks through each executor (`--workers` CPUs): the marginal ms per task
+  (batches of `--tasks` and twice as many) and the Ray / local ratio, and what a batch pays
+  once (a local pool starts its processes per batch; Ray here was started before);
+- dataset generation: `--scenes` scenes of the default config (320x240) on each executor,
+  start-up included: wall seconds and the ratio; then the same scenes in this process on
+  one core: seconds per scene and per sample;
+- evaluation: the shipped model over that dataset's train split, in this process on one
+  core, the model loaded beforehand: ms per image;
+- inpainting (`--from-sim`, the classical Telea inpainter, the noise-denoise enhancer), in
+  this process on one core: seconds per source image;
+- eSP: the median wall seconds per episode of a finished `esp run` folder (`--esp-run`;
+  its workers held a core each), else those of benchmarks/results/esp.json.
+Renders run on one llvmpipe thread (LP_NUM_THREADS=1) so that a task is one core's work.
+Writes benchmarks/results/scale.json.
 
-    .venv/bin/python benchmarks/scale.py [--workers 2] [--tasks 200] [--scenes 4]
+    .venv/bin/python benchmarks/scale.py [--workers 2] [--tasks 200] [--scenes 4] [--esp-run DIR]
 """
 
 import argparse
 import json
-import math
+import os
+import statistics
 import sys
 import tempfile
 import time
@@ -28,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
 
 from sp_drake.data.config import DatasetConfig  # noqa: E402
+from sp_drake.data.dataset import SPDataset  # noqa: E402
 from sp_drake.data.generate import generate_dataset  # noqa: E402
 from sp_drake.data.inpaint.build import build_dataset  # noqa: E402
 from sp_drake.data.inpaint.config import InpaintConfig  # noqa: E402
@@ -48,32 +55,63 @@ def noop(_, job):
 
 
 def overhead(executor: Executor, tasks: int) -> dict:
-    """Seconds per no-op task once the executor runs (a first batch warms it up)."""
+    """The marginal ms per no-op task (a batch of 2 x `tasks` against one of `tasks`, so
+    what a batch pays once, like starting its pool, cancels) and that once-per-batch cost."""
     ray = None
-    start = time.perf_counter()
     if executor.kind == "ray":
         import ray
         ray.init(num_cpus=executor.workers, include_dashboard=False, log_to_driver=False)
-    list(run_tasks(noop, range(executor.workers), executor=executor))
-    started = time.perf_counter() - start
-    t0 = time.perf_counter()
-    done = list(run_tasks(noop, range(tasks), executor=executor))
-    seconds = time.perf_counter() - t0
+    list(run_tasks(noop, range(executor.workers), executor=executor))  # warm up
+
+    def batch(n: int) -> float:
+        t0 = time.perf_counter()
+        assert len(list(run_tasks(noop, range(n), executor=executor))) == n
+        return time.perf_counter() - t0
+
+    small, large = batch(tasks), batch(2 * tasks)
     if ray is not None:
         ray.shutdown()
-    assert len(done) == tasks
-    return {"start_s": round(started, 2), "tasks": tasks,
-            "ms_per_task": round(1000 * seconds / tasks, 2)}
+    per_task = (large - small) / tasks
+    return {"tasks": tasks, "ms_per_task": round(1000 * per_task, 3),
+            "batch_start_s": round(small - tasks * per_task, 2)}
 
 
 def generation(executor: Executor, scenes: int, root: Path) -> dict:
+    """Wall seconds for `scenes` scenes, the executor's start-up included."""
     config = DatasetConfig(seed=0, scenes=scenes)
     start = time.perf_counter()
     records = generate_dataset(root, config, executor=executor, progress=False)
-    seconds = time.perf_counter() - start
-    return {"scenes": scenes, "samples": len(records), "seconds": round(seconds, 2),
-            "core_s_per_scene": round(seconds * executor.workers / scenes, 2),
-            "core_s_per_sample": round(seconds * executor.workers / len(records), 3)}
+    return {"scenes": scenes, "samples": len(records),
+            "seconds": round(time.perf_counter() - start, 2)}
+
+
+def one_core(run) -> float:
+    """Seconds of `run()` in this process on one torch thread (one core's cost)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        t0 = time.perf_counter()
+        run()
+        return time.perf_counter() - t0
+    finally:
+        torch.set_num_threads(threads)
+
+
+def episode_seconds(esp_out: Path | None) -> dict:
+    """Median wall seconds per episode by method: of a finished `esp run` folder (its
+    workers held one core each), else of benchmarks/results/esp.json."""
+    if esp_out is None:
+        esp = json.loads((RESULTS / "esp.json").read_text())["methods"]
+        return {m: {"core_s_per_episode": v["median_wall_s_per_episode"],
+                    "from": "benchmarks/results/esp.json"} for m, v in esp.items()}
+    out = {}
+    for folder in sorted((esp_out / "episodes").iterdir()):
+        walls = [json.loads(f.read_text())["wall_time"] for f in folder.glob("*.json")]
+        out[folder.name] = {"core_s_per_episode": round(statistics.median(walls), 2),
+                            "episodes": len(walls), "from": "an esp run folder"}
+    return out
 
 
 def main() -> None:
@@ -81,8 +119,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--tasks", type=int, default=200)
     parser.add_argument("--scenes", type=int, default=4)
+    parser.add_argument("--esp-run", type=Path, default=None,
+                        help="a finished `esp run` folder whose episode times to use")
     parser.add_argument("--out", default=str(RESULTS / "scale.json"))
     args = parser.parse_args()
+    os.environ["LP_NUM_THREADS"] = "1"  # before the first render here or in a worker
     local = Executor(workers=args.workers)
     ray = Executor(kind="ray", workers=args.workers)
     out = {"benchmark": "scale", "machine": machine_info(), "workers": args.workers}
@@ -94,22 +135,26 @@ def main() -> None:
         gen = {"local": generation(local, args.scenes, tmp / "local"),
                "ray": generation(ray, args.scenes, tmp / "ray")}
         gen["ray_over_local"] = round(gen["ray"]["seconds"] / gen["local"]["seconds"], 2)
+        # one core's cost per scene: in this process, nothing starting up
+        seconds = one_core(lambda: generate_dataset(tmp / "one", DatasetConfig(
+            seed=0, scenes=args.scenes), progress=False))
+        samples = gen["local"]["samples"]
+        gen["core_s_per_scene"] = round(seconds / args.scenes, 2)
+        gen["core_s_per_sample"] = round(seconds / samples, 3)
         out["generation"] = gen
-        n = gen["local"]["samples"]
-        t0 = time.perf_counter()
-        evaluate_split("clip-unet", {}, tmp / "local", "train", n=n, executor=local,
-                       shard_size=max(1, math.ceil(n / args.workers)))
-        out["evaluation"] = {"images": n, "core_ms_per_image": round(
-            1000 * (time.perf_counter() - t0) * args.workers / n, 1)}
-        t0 = time.perf_counter()
-        built = build_dataset(tmp / "inpainted", InpaintConfig(enhance=["noise-denoise"]),
-                              from_sim=tmp / "local", executor=local, progress=False)
+        n = len(SPDataset(tmp / "local", "train"))
+        evaluate_split("clip-unet", {}, tmp / "local", "train", n=1)  # the model loads once
+
+        seconds = one_core(lambda: evaluate_split("clip-unet", {}, tmp / "local", "train",
+                                                  n=n))
+        out["evaluation"] = {"images": n, "core_ms_per_image": round(1000 * seconds / n, 1)}
+        built = {}
+        seconds = one_core(lambda: built.update(build_dataset(
+            tmp / "inpainted", InpaintConfig(enhance=["noise-denoise"]),
+            from_sim=tmp / "local", progress=False)))
         out["inpainting"] = {"sources": built["sources"], "samples": built["samples"],
-                             "core_s_per_source": round((time.perf_counter() - t0)
-                                                        * args.workers / built["sources"], 3)}
-    esp = json.loads((RESULTS / "esp.json").read_text())["methods"]
-    out["esp"] = {m: {"core_s_per_episode": v["median_wall_s_per_episode"]}
-                  for m, v in esp.items()}
+                             "core_s_per_source": round(seconds / built["sources"], 3)}
+    out["esp"] = episode_seconds(args.esp_run)
     out["projection"] = project(out)
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
     print(json.dumps({k: out[k] for k in ("overhead", "generation", "evaluation",
@@ -125,8 +170,8 @@ def project(m: dict) -> dict:
     """Core-hours per job from the per-task costs measured here (plus Ray's per-task
     overhead), and the wall hours on 1, 4, 16 and 64 nodes."""
     ray_s = m["overhead"]["ray"]["ms_per_task"] / 1000
-    sample_s = m["generation"]["local"]["core_s_per_sample"]
-    scene_s = m["generation"]["local"]["core_s_per_scene"]
+    sample_s = m["generation"]["core_s_per_sample"]
+    scene_s = m["generation"]["core_s_per_scene"]
     samples_per_scene = m["generation"]["local"]["samples"] / m["generation"]["local"]["scenes"]
     jobs = [
         ("simulated dataset (80k images, 320x240)", PAPER["sim_images"] * sample_s
@@ -152,7 +197,7 @@ def project(m: dict) -> dict:
                 "about 0.3 MB on disk)",
                 "inpainting with the classical Telea inpainter; the paper's LaMa + Stable "
                 "Diffusion cost GPU time that this CPU projection does not cover",
-                "eSP episodes cost what one-room episodes cost here (benchmarks/esp.py)"]}
+                "eSP episodes cost what the one-room episodes measured here cost"]}
 
 
 if __name__ == "__main__":
