@@ -4,6 +4,7 @@ one `evaluate` over the whole split."""
 
 import os
 
+from sp_drake.errors import ConfigError
 from sp_drake.evaluation import Evaluation, evaluate
 from sp_drake.executor import Executor, TaskCost, run_tasks
 
@@ -38,7 +39,15 @@ def evaluate_split(method_name: str, options: dict, data, split: str, *, n: int,
     **options)` builds; shards run on `executor` (default: in this process)."""
     from tqdm import tqdm
 
+    from sp_drake.data.dataset import SPDataset
+
     executor = (executor or Executor()).check()
+    size = len(SPDataset(data, split))
+    if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= size:
+        raise ConfigError(f"evaluate {n!r} samples: expected an integer from 0 to the "
+                          f"{size} samples of {data}'s {split} split")
+    if isinstance(shard_size, bool) or not isinstance(shard_size, int) or shard_size < 1:
+        raise ConfigError(f"shard_size {shard_size!r}: expected an integer >= 1")
     threads = (max(1, (os.cpu_count() or 1) // executor.workers) if executor.kind == "local"
                else max(1, int(SHARD_COST.cpus)))
     jobs = [(start, min(n, start + shard_size), mode, n_examples)

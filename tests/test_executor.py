@@ -109,3 +109,6 @@ def test_an_evaluation_in_shards_is_the_evaluation_in_one_go(tiny_dataset):
 
     assert len(dataset) > 2 and scores(sharded) == scores(whole)
     assert [x.sample_id for x in sharded.examples] == [x.sample_id for x in whole.examples]
+    for n, shard_size in ((len(dataset) + 1, 2), (-1, 2), (2, 0)):
+        with pytest.raises(ConfigError, match="expected an integer"):
+            evaluate_split("random", {}, root, "train", n=n, shard_size=shard_size)
