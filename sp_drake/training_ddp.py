@@ -64,8 +64,9 @@ def _free_port() -> int:
 
 
 def launch(config: TrainConfig, *, resume: bool, progress: bool, nproc: int) -> Path:
-    """Run `nproc` local ranks. They start from a forkserver that has imported this module
-    (spawn-safe, and the imports are paid once per launching process, not once per rank).
+    """Run `nproc` local ranks. They start from a forkserver that has imported
+    `sp_drake.training` (spawn-safe, and the imports are paid once per launch, not once per
+    rank).
     A project error in a rank is raised here as itself."""
     ctx = torch.multiprocessing.get_context("forkserver")
     ctx.set_forkserver_preload(["sp_drake.training"])
@@ -85,7 +86,7 @@ def launch(config: TrainConfig, *, resume: bool, progress: bool, nproc: int) -> 
 
 def _worker(rank: int, nproc: int, port: int, config: TrainConfig, resume: bool,
             progress: bool, level: int, errors) -> None:
-    """One local rank of `_launch`: the environment torchrun would give it, then `train`
+    """One local rank of `launch`: the environment torchrun would give it, then `train`
     (the path of a rank that torchrun started)."""
     from sp_drake.training import train
 
