@@ -2,8 +2,6 @@
 `Executor` (local processes or Ray): the same per-image results, in the same order, as
 one `evaluate` over the whole split."""
 
-import os
-
 from sp_drake.errors import ConfigError
 from sp_drake.evaluation import Evaluation, evaluate
 from sp_drake.executor import Executor, TaskCost, run_tasks
@@ -48,8 +46,7 @@ def evaluate_split(method_name: str, options: dict, data, split: str, *, n: int,
                           f"{size} samples of {data}'s {split} split")
     if isinstance(shard_size, bool) or not isinstance(shard_size, int) or shard_size < 1:
         raise ConfigError(f"shard_size {shard_size!r}: expected an integer >= 1")
-    threads = (max(1, (os.cpu_count() or 1) // executor.workers) if executor.kind == "local"
-               else max(1, int(SHARD_COST.cpus)))
+    threads = executor.threads_per_task(SHARD_COST)
     jobs = [(start, min(n, start + shard_size), mode, n_examples)
             for start in range(0, n, shard_size)]
     shards = []

@@ -52,6 +52,13 @@ class Executor:
             raise ConfigError("a cluster address is for the ray executor (--executor ray)")
         return self
 
+    def threads_per_task(self, cost: "TaskCost") -> int:
+        """Torch threads for a task: the cores a local worker shares with the others, or
+        the CPUs a Ray task holds."""
+        if self.kind == "local":
+            return max(1, (os.cpu_count() or 1) // self.workers)
+        return max(1, int(cost.cpus))
+
 
 @dataclass(frozen=True)
 class TaskCost:

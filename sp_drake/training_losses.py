@@ -12,9 +12,10 @@ import torch
 import torch.nn.functional as F
 
 DICE_MODES = ("sample", "batch")
+DICE_EPS = 1.0  # smoothing of the dice ratio
 
 
-def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = 1.0,
+def dice_loss(logits: torch.Tensor, target: torch.Tensor, eps: float = DICE_EPS,
               mode: str = "sample") -> torch.Tensor:
     """Soft dice loss. `sample`: per sample over H x W, averaged over the batch (an empty
     target gives 1 - eps / (sum(p) + eps): it still pushes the prediction to zero).
@@ -73,7 +74,7 @@ def placement_loss(logits: torch.Tensor, target: torch.Tensor, *, dice: str = "s
 
 def _split_batch_loss(logits, target, reduce, dice: str, bce_weight: float,
                       bce_pos_weight: float, focal_gamma: float,
-                      eps: float = 1.0) -> torch.Tensor:
+                      eps: float = DICE_EPS) -> torch.Tensor:
     """placement_loss from the sums of this process's part of the batch, `reduce`d (summed
     over the processes) in one call."""
     if dice not in DICE_MODES:

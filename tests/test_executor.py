@@ -8,7 +8,7 @@ import signal
 import pytest
 
 from sp_drake.errors import ConfigError, SPError
-from sp_drake.executor import Executor, run_tasks
+from sp_drake.executor import Executor, TaskCost, run_tasks
 
 
 def square(_, job):
@@ -79,6 +79,13 @@ def test_a_task_that_always_kills_its_worker_fails_after_its_retries():
     done = list(run_tasks(always_die, [0], executor=Executor(workers=2, max_retries=1),
                           on_failure=lambda job, reason: failed.append(reason)))
     assert done == [] and failed == ["worker lost 2 times"]
+
+
+def test_a_task_gets_the_threads_of_its_share_of_the_cores():
+    cores = os.cpu_count()
+    assert Executor(workers=1).threads_per_task(TaskCost()) == cores
+    assert Executor(workers=cores * 2).threads_per_task(TaskCost()) == 1
+    assert Executor(kind="ray", workers=1).threads_per_task(TaskCost(cpus=2)) == 2
 
 
 @pytest.mark.parametrize("executor, message", [

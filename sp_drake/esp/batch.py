@@ -9,7 +9,6 @@ tables of `esp.summary`.
 
 import json
 import logging
-import os
 from dataclasses import asdict
 from pathlib import Path
 
@@ -117,9 +116,7 @@ def run_batch(episodes: EpisodeSet, *, method_name: str, out, method_options=Non
     records = []
     bar = tqdm(total=len(todo), desc=f"eSP {method_name}", unit="episode",
                disable=not progress)
-    # torch threads per worker: the cores a local worker shares, or what a Ray task holds
-    threads = (max(1, (os.cpu_count() or 1) // executor.workers) if executor.kind == "local"
-               else max(1, int(EPISODE_COST.cpus)))
+    threads = executor.threads_per_task(EPISODE_COST)
 
     def lost(job, reason: str) -> None:
         records.append(record_lost(job[0], method_name=method_name, out=out, reason=reason))
