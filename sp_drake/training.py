@@ -304,7 +304,9 @@ def _write_log(out: Path, history: list[dict]) -> None:
 def train(config: TrainConfig, *, resume: bool = False, progress: bool = True,
           nproc: int = 1) -> Path:
     """Train (or, with `resume`, continue the run in `config.out`); returns the run folder.
-    `config.init` starts from a saved model's weights (fine-tuning, fresh optimiser).
+    `config.init` starts from a saved model's weights (fine-tuning, fresh optimiser) and
+    its model config, except `model.encoder_trainable_stages`, which the run's config sets
+    (a frozen-encoder model's last stages fine-tuned further).
     A frozen encoder runs without autograd (the encoders do so themselves) and keeps its
     BatchNorm in eval mode; only the trainable parameters are optimised and clipped.
 
@@ -355,6 +357,7 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
             log.info("resuming %s at step %d", ckpt, state["step"])
     elif config.init:
         model, _ = read_model(config.init)
+        model.set_encoder_trainable_stages(config.model.encoder_trainable_stages)
         config = replace(config, model=model.config)
         if main:
             log.info("fine-tuning from %s", config.init)

@@ -21,7 +21,8 @@ class TrainConfig:
     data: str = "data/sp"  # dataset root (train and val splits)
     out: str = "runs/sp"  # run folder
     model: ModelConfig = field(default_factory=ModelConfig)
-    init: str = ""  # a saved model to fine-tune from (its model config is used)
+    init: str = ""  # a saved model to fine-tune from (its model config is used, but for
+    # model.encoder_trainable_stages, which this config sets)
     batch_size: int = 16
     epochs: int = 10
     max_steps: int = 0  # stop after this many steps (0: run all epochs); the lr schedule

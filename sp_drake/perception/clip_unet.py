@@ -23,7 +23,7 @@ for multiples of 32 would refuse the dataset's own 240 x 320 frames.)
 
 import json
 import logging
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 
 import torch
@@ -178,6 +178,17 @@ class CLIPUNet(nn.Module):
         self.ups = nn.ModuleList([Up(c3 + w0, w1), Up(c2 + w1, w2), Up(c1 + w2, w3)])
         self.head = nn.Sequential(_stage(w3, h1), _stage(h1, h2), _stage(h2, h3),
                                   nn.Conv2d(h3, 1, 1))
+
+    def set_encoder_trainable_stages(self, stages: int) -> None:
+        """Fine-tune the last `stages` encoder stages from here on (EfficientNet-Lite only;
+        0 is every encoder's frozen state), and say so in the config saved with it."""
+        if stages == self.config.encoder_trainable_stages:
+            return
+        if not hasattr(self.encoder, "set_trainable_stages"):
+            raise ConfigError(f"encoder_trainable_stages is for the efficientnet-lite "
+                              f"encoders, not {self.config.encoder}")
+        self.encoder.set_trainable_stages(stages)
+        self.config = replace(self.config, encoder_trainable_stages=stages)
 
     def forward(self, image: torch.Tensor, category_ids: torch.Tensor) -> torch.Tensor:
         feats = self.encoder(image)

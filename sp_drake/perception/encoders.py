@@ -256,8 +256,6 @@ class EfficientNetLiteEncoder(nn.Module):
 
     def __init__(self, name: str, *, pretrained: bool = True, trainable_stages: int = 0):
         super().__init__()
-        if not 0 <= trainable_stages <= 4:
-            raise ConfigError(f"encoder_trainable_stages {trainable_stages}: expected 0..4")
         self.channels = ENCODER_CHANNELS[name]
         net = lite_classifier(name, pretrained=pretrained)
         ends = [int(f["module"].split(".")[1]) for f in net.feature_info if f["reduction"] >= 4]
@@ -266,6 +264,13 @@ class EfficientNetLiteEncoder(nn.Module):
         self.stem = nn.Sequential(net.conv_stem, net.bn1, *net.blocks[0])
         self.stages = nn.ModuleList([nn.Sequential(*chain(*net.blocks[a:b + 1]))
                                      for a, b in zip(starts, ends)])
+        self.set_trainable_stages(trainable_stages)
+
+    def set_trainable_stages(self, trainable_stages: int) -> None:
+        """Fine-tune the last `trainable_stages` of the four stages, freeze the rest (a
+        frozen-encoder model fine-tuned further, `init` with another stage count)."""
+        if not 0 <= trainable_stages <= 4:
+            raise ConfigError(f"encoder_trainable_stages {trainable_stages}: expected 0..4")
         self.n_frozen = len(self.stages) - trainable_stages
         self.requires_grad_(False)
         for stage in self.stages[self.n_frozen:]:

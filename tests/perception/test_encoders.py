@@ -141,6 +141,23 @@ def test_trainable_stages_are_checked():
         CLIPUNet(ModelConfig(encoder="resnet18", encoder_trainable_stages=1))
 
 
+def test_a_frozen_model_can_fine_tune_its_last_stages_later(tmp_path):
+    model = CLIPUNet(ModelConfig(encoder="efficientnet-lite0", input_size=(32, 64)),
+                     pretrained=False)
+    assert not any(p.requires_grad for p in model.encoder.parameters())
+    model.set_encoder_trainable_stages(1)
+    assert model.config.encoder_trainable_stages == 1
+    assert all(p.requires_grad for p in model.encoder.stages[-1].parameters())
+    assert not any(p.requires_grad for p in model.encoder.stages[-2].parameters())
+    assert model.train().encoder.stages[-1][0].bn1.training
+    write_model(tmp_path / "m", model.eval())
+    assert read_model(tmp_path / "m")[0].config.encoder_trainable_stages == 1
+    resnet = CLIPUNet(ModelConfig(encoder="resnet18", input_size=(32, 64)))
+    resnet.set_encoder_trainable_stages(0)  # the state it is in: nothing to do
+    with pytest.raises(ConfigError, match="efficientnet-lite"):
+        resnet.set_encoder_trainable_stages(2)
+
+
 def test_decoder_widths_follow_the_lite2_channels():
     model = CLIPUNet(ModelConfig(encoder="efficientnet-lite2"), pretrained=False)
     assert model.conv1[0].in_channels == 352
