@@ -43,6 +43,8 @@ class PlaceConfig:
     # the base with the arm retracted, so the arm reaches from a little farther.
     approach_distance: float = 0.47
     ik_shifts: list[float] = field(default_factory=lambda: [0.0, 0.08, -0.08])  # m, base x
+    # m towards the base along the receptacle's surface, tried when its middle is too far
+    pull_in: list[float] = field(default_factory=lambda: [0.05, 0.1, 0.15, 0.2, 0.25, 0.3])
     release_clearance: float = 0.15  # grasp centre above the point (at least)
     object_clearance: float = 0.04  # the object's bottom above the point (at least)
     reach_lift: float = 0.08  # m higher while reaching out, lowered at the end
@@ -116,6 +118,8 @@ def _check_place(c: PlaceConfig) -> None:
     expect(c.min_height < c.max_height, "place.max_height", c.max_height,
            f"above place.min_height {c.min_height}")
     expect(len(c.ik_shifts) >= 1, "place.ik_shifts", c.ik_shifts, "at least one base shift")
+    expect(all(d > 0 for d in c.pull_in), "place.pull_in", c.pull_in,
+           "distances in metres, each > 0 (empty: never pull in)")
 
 
 def load_esp_config(path) -> EspConfig:

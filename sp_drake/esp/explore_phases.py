@@ -80,13 +80,22 @@ class ExploreAndNavigate:
         return None
 
     def _phase_select_goal(self, m, obs) -> None:
+        """The SP regions on the map, largest first; with none, those over the map's
+        fallback threshold: the likeliest places seen, where a robot that must place the
+        object goes rather than give up."""
         min_height = None if self.floor_object else self.config.place.min_height
-        instances = obs.map.sp_instances(min_height=min_height)
-        ids, counts = np.unique(instances[instances > 0], return_counts=True)
-        if not len(ids):
-            return self._fail(m, obs, "wrong_sp", "no_sp: the SP map is empty after exploring")
-        m.candidates = [instances == i for i in ids[np.argsort(-counts)]]
-        self._enter(m, obs, "plan_goal")
+        config = obs.map.config
+        for threshold in dict.fromkeys((config.sp_threshold, config.fallback_sp_threshold)):
+            if threshold <= 0:
+                continue
+            instances = obs.map.sp_instances(min_height=min_height, threshold=threshold)
+            ids, counts = np.unique(instances[instances > 0], return_counts=True)
+            if len(ids):
+                m.candidates = [instances == i for i in ids[np.argsort(-counts)]]
+                m.goal_threshold = threshold
+                note = "" if threshold == config.sp_threshold else f"fallback at {threshold}"
+                return self._enter(m, obs, "plan_goal", note)
+        self._fail(m, obs, "wrong_sp", "no_sp: the SP map is empty after exploring")
 
     def _phase_plan_goal(self, m, obs) -> None:
         valid = self._valid(obs.map)

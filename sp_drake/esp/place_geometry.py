@@ -142,3 +142,45 @@ def grasp_target(point_B: np.ndarray, hang: float, *, release_clearance: float,
     high enough that the hanging object's bottom clears it by `object_clearance`."""
     lift = max(release_clearance, hang + object_clearance)
     return np.asarray(point_B, dtype=np.float64) + [0.0, 0.0, lift]
+
+
+def snap_to_surface(points: np.ndarray, cloud: np.ndarray, *, xy_radius: float,
+                    dz: float) -> np.ndarray:
+    """`points` (N, 3) with each z replaced by the median z of the `cloud` points within
+    `xy_radius` in x/y and `dz` in z (the surface the point stands for, measured), where
+    there are any; map voxel centres are up to half a voxel off the surface."""
+    points = np.array(points, dtype=np.float64).reshape(-1, 3)
+    if not len(points) or not len(cloud):
+        return points
+    tree = cKDTree(cloud[:, :2])
+    for i, neighbours in enumerate(tree.query_ball_point(points[:, :2], r=xy_radius)):
+        z = cloud[neighbours, 2]
+        z = z[np.abs(z - points[i, 2]) <= dz]
+        if len(z):
+            points[i, 2] = float(np.median(z))
+    return points
+
+
+def pull_in_points(point, base_xy, cloud: np.ndarray, *, distances, margin: float,
+                   xy_radius: float = 0.04, z_tol: float = 0.02) -> np.ndarray:
+    """Points (K, 3) on the surface of `point`, moved towards `base_xy` by each of
+    `distances` (nearest first): the part of a receptacle the arm can reach when its middle
+    is too far. A point is kept only where `cloud` shows the surface (within `xy_radius`
+    and `z_tol` of its height) both at it and `margin` farther towards the base, so the
+    object does not land on the edge."""
+    point = np.asarray(point, dtype=np.float64)
+    towards = np.asarray(base_xy, dtype=np.float64) - point[:2]
+    length = float(np.linalg.norm(towards))
+    if not len(cloud) or length < 1e-6:
+        return np.zeros((0, 3))
+    towards /= length
+    tree = cKDTree(cloud[:, :2])
+
+    def on_surface(xy) -> bool:
+        near = tree.query_ball_point(xy, r=xy_radius)
+        return bool(near) and bool(np.any(np.abs(cloud[near, 2] - point[2]) <= z_tol))
+
+    kept = [[*(point[:2] + d * towards), point[2]] for d in sorted(distances)
+            if d < length and on_surface(point[:2] + d * towards)
+            and on_surface(point[:2] + (d + margin) * towards)]
+    return np.array(kept, dtype=np.float64).reshape(-1, 3)

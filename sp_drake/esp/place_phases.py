@@ -1,7 +1,9 @@
 """Place phases of the eSP policy (HomeRobot's heuristic, made to work with a Stretch
-holding an object level by its side): turn until a valid SP prediction is in view, take the
-centre of the largest flat slab, face it, close in, turn the arm to it, lift the object over
-what is in the way, swing the wrist out, reach, lower until contact, let go."""
+holding an object level by its side): turn until a valid SP prediction is in view (after a
+full turn with none, take the SP the map holds for the goal), take the centre of the largest
+flat slab, face it, close in, turn the arm to it (pulling the point in along the surface
+when the middle is out of reach), lift the object over what is in the way, swing the wrist
+out, reach, lower until contact, let go."""
 
 import math
 
@@ -9,8 +11,8 @@ import numpy as np
 
 from sp_drake.esp.place_geometry import (base_from_world, edge_distance, free_above, free_run,
                                          grasp_target, obstacle_top, overhang_height,
-                                         placing_poses, scene_points_world, sp_points_world,
-                                         world_from_base)
+                                         placing_poses, pull_in_points, scene_points_world,
+                                         snap_to_surface, sp_points_world, world_from_base)
 from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
                                         PLACE_YAW_RANGE, Solved, start_follower)
 from sp_drake.planning.base_controller import DiffDriveFollower, wrap
@@ -29,7 +31,15 @@ class Place:
         # A frame taken after the head and base have settled.
         if obs.t - m.phase_start < 0.6 or obs.frame.index <= m.frame_mark + 1:
             return
-        point = self._placement_point(obs)
+        point = self._placement_point(obs, sp_points_world(obs.frame,
+                                                           threshold=m.goal_threshold),
+                                      min_points=self.config.place.min_points)
+        if point is None and m.turns >= self.config.place.max_turns and not m.approached:
+            point = self._placement_point(obs, self._map_sp_points(m, obs),
+                                          min_points=obs.map.config.min_sp_cells)
+            if point is not None:
+                m.events.append((round(obs.t, 2), "map_placement_point",
+                                 "none in view in a full turn: the map's SP for the goal"))
         if point is not None:
             m.place_point = point
             return self._enter(m, obs, "place_goto" if not m.approached else "place_plan")
@@ -107,7 +117,7 @@ class Place:
         m.sweep_top = obstacle_top(cloud, obs.base[:2], m.place_point[:2],
                                    radius=self.object_radius + 0.05,
                                    max_height=min(m.overhang, 1.4) - 0.01)
-        result = self._solve_ik(m, obs, m.goal_pose)
+        result = self._solve_ik(m, obs, m.goal_pose, cloud)
         if not result.success:
             return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
         start_follower(m, DiffDriveFollower.turn_to(obs.base, m.goal_pose[2], self.config.follower))
@@ -119,7 +129,7 @@ class Place:
         edge, not into it), reach out high, lower."""
         if not self._follow(m, obs) or m.follower is not None:
             return
-        result = self._solve_ik(m, obs, obs.base)
+        result = self._solve_ik(m, obs, obs.base, scene_points_world(obs.frame))
         if not result.success:
             return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
         goal = {n: result.joints[n] for n in ARM_JOINTS}
@@ -145,19 +155,30 @@ class Place:
         lift_max = self.ik.limits()["joint_lift"][1] - 1e-3
         return max(min(goal_lift + needed, goal_lift + room, lift_max), goal_lift)
 
-    def _solve_ik(self, m, obs, base_pose):
+    def _solve_ik(self, m, obs, base_pose, cloud):
         """IK above the placement point; if it is just out of reach, above a point a little
-        along the base's x (the slab extends `slab_xy_radius` around its centre)."""
+        along the base's x (the slab extends `slab_xy_radius` around its centre), then
+        above points of the same surface pulled in towards the base (seen in `cloud`),
+        which become the placement point."""
         place = self.config.place
-        point_B = base_from_world(m.place_point[None], base_pose)[0]
-        for shift in place.ik_shifts:
-            target = grasp_target(point_B + [shift, 0.0, 0.0], self.hang,
-                                  release_clearance=place.release_clearance,
-                                  object_clearance=place.object_clearance)
-            result = self.ik.solve(target, wrist="level", initial=PLACE_START,
-                                   limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
+        pulled = pull_in_points(m.place_point, base_pose[:2], cloud, distances=place.pull_in,
+                                margin=self.object_radius + 0.03)
+        for point in (m.place_point, *pulled):
+            point_B = base_from_world(point[None], base_pose)[0]
+            for shift in place.ik_shifts:
+                target = grasp_target(point_B + [shift, 0.0, 0.0], self.hang,
+                                      release_clearance=place.release_clearance,
+                                      object_clearance=place.object_clearance)
+                result = self.ik.solve(target, wrist="level", initial=PLACE_START,
+                                       limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
+                if result.success:
+                    break
             if result.success:
                 break
+        if result.success and point is not m.place_point:
+            pull = float(np.hypot(*(point[:2] - m.place_point[:2])))
+            m.events.append((round(obs.t, 2), "pulled_in", f"{pull:.2f} m towards the base"))
+            m.place_point = point
         m.events.append((round(obs.t, 2), "ik", f"target {np.round(target, 3).tolist()}, "
                                                 f"error {result.error:.4f} m"))
         return Solved(result.success, result.joints, result.reason, target)
@@ -210,9 +231,20 @@ class Place:
             m.done = True
             self._enter(m, obs, "done")
 
-    def _placement_point(self, obs) -> np.ndarray | None:
+    def _map_sp_points(self, m, obs) -> np.ndarray:
+        """The SP the map holds over the goal region (voxel centres), set on the surfaces
+        the latest frame measures there."""
+        min_height = None if self.floor_object else self.config.place.min_height
+        points = obs.map.sp_points(m.goal_region, min_height=min_height,
+                                   threshold=m.goal_threshold)
+        vh = obs.map.config.voxel_height
+        return snap_to_surface(points, scene_points_world(obs.frame, stride=2),
+                               xy_radius=obs.map.config.resolution, dz=vh)
+
+    def _placement_point(self, obs, points_W, *, min_points: int) -> np.ndarray | None:
+        """The centre of the largest flat slab of SP points (N, 3, world) in reach, with
+        room for the object above it; None when fewer than `min_points` are left."""
         place = self.config.place
-        points_W = sp_points_world(obs.frame)
         if not len(points_W):
             return None
         points_B = base_from_world(points_W, obs.base)
@@ -227,7 +259,7 @@ class Place:
         scene_B = base_from_world(scene_points_world(obs.frame, stride=2), obs.base)
         points_B = points_B[free_above(points_B, scene_B, height=self.object_height + 0.05,
                                        radius=place.overhang_radius)]
-        if len(points_B) < place.min_points:
+        if len(points_B) < min_points:
             return None
         slab = largest_slab_point(points_B, xy_radius=place.slab_xy_radius, z_tol=place.slab_z_tol)
         if slab is None:

@@ -1,5 +1,6 @@
-"""Top-down maps an eSP agent accumulates from head-camera frames: a 3D SP voxel grid
-(summed over height into the 2D SP map), obstacle hits and explored cells.
+"""Top-down maps an eSP agent accumulates from head-camera frames: a 3D SP voxel grid of
+the highest SP probability seen in each voxel (thresholded and summed over height into the
+2D SP map), obstacle hits and explored cells.
 
 Depth is float metres with `inf` for no return (as the renderer gives it). The map is a
 plain object of numpy arrays so that Drake abstract state can clone it (`copy`).
@@ -35,6 +36,9 @@ class MapConfig:
     pixel_stride: int = 2
     min_obstacle_hits: int = 2
     sp_threshold: float = 0.5
+    # With nothing above sp_threshold after exploring, the agent goes for the likeliest
+    # place it saw instead: regions above this lower threshold (0: it gives up).
+    fallback_sp_threshold: float = 0.25
     min_sp_cells: int = 5
 
     def check(self) -> "MapConfig":
@@ -53,6 +57,9 @@ class MapConfig:
                 raise ConfigError(f"map config {name}={value!r}: expected an integer >= 1")
         if not 0 <= self.sp_threshold < 1:
             raise ConfigError(f"map config sp_threshold={self.sp_threshold}: expected 0..1")
+        if not 0 <= self.fallback_sp_threshold <= self.sp_threshold:
+            raise ConfigError(f"map config fallback_sp_threshold={self.fallback_sp_threshold}"
+                              f": expected 0..sp_threshold ({self.sp_threshold})")
         return self
 
     @property
@@ -75,8 +82,9 @@ def _accumulate(counts: np.ndarray, flat_index: np.ndarray) -> None:
 
 
 class SemanticMap:
-    """The agent's maps on `grid`: SP voxel counts (rows, cols, levels), obstacle hit
-    counts and explored cells, updated frame by frame with `integrate`."""
+    """The agent's maps on `grid`: the peak SP probability per voxel (rows, cols, levels;
+    float16), obstacle hit counts and explored cells, updated frame by frame with
+    `integrate`."""
 
     def __init__(self, grid: GridSpec, config: MapConfig | None = None):
         config = (config or MapConfig()).check()
@@ -86,7 +94,7 @@ class SemanticMap:
         self.grid = grid
         self.config = config
         rows, cols = grid.shape
-        self.sp_voxels = np.zeros((rows, cols, config.levels), dtype=np.int32)
+        self.sp_peak = np.zeros((rows, cols, config.levels), dtype=np.float16)
         self.obstacle_hits = np.zeros((rows, cols), dtype=np.int32)
         self.explored_cells = np.zeros((rows, cols), dtype=bool)
         self.last_frame = -1  # index of the last SP frame folded in (see SPMapping)
@@ -116,28 +124,32 @@ class SemanticMap:
         depth_s = depth[::s, ::s]
         points = backproject(depth_s, _stride_intrinsics(intrinsics, depth_s.shape, s), X_WC)
         points = points.reshape(-1, 3)
-        is_sp = (sp_prob[::s, ::s] > self.config.sp_threshold).reshape(-1)
+        prob = np.asarray(sp_prob[::s, ::s], dtype=np.float32).reshape(-1)
         eye = X_WC.translation()
         with np.errstate(invalid="ignore"):
             keep = np.linalg.norm(points - eye, axis=1) <= self.config.max_range
-        points, is_sp = points[keep], is_sp[keep]
+        points, prob = points[keep], prob[keep]
         cells = self.grid.cells(points[:, :2])
         on_grid = self.grid.inside(cells)
-        points, is_sp, cells = points[on_grid], is_sp[on_grid], cells[on_grid]
-        self._add_sp(points[is_sp], cells[is_sp])
+        points, prob, cells = points[on_grid], prob[on_grid], cells[on_grid]
+        some = prob > 0
+        self._add_sp(points[some], cells[some], prob[some])
         self._add_obstacles(points, cells)
         self._carve(eye, points, cells)
 
     def _flat(self, cells: np.ndarray) -> np.ndarray:
         return cells[:, 0] * self.grid.shape[1] + cells[:, 1]
 
-    def _add_sp(self, points: np.ndarray, cells: np.ndarray) -> None:
-        """Count SP points per voxel; points just below the floor (noise) go to layer 0."""
+    def _add_sp(self, points: np.ndarray, cells: np.ndarray, prob: np.ndarray) -> None:
+        """Raise each voxel's peak to the highest probability of the points in it; points
+        just below the floor (noise) go to layer 0."""
         vh = self.config.voxel_height
         z = points[:, 2]
         ok = (z >= -vh) & (z < self.config.levels * vh)
         level = np.floor(np.maximum(z[ok], 0.0) / vh).astype(np.int64)
-        _accumulate(self.sp_voxels, self._flat(cells[ok]) * self.config.levels + level)
+        np.maximum.at(self.sp_peak.reshape(-1),
+                      self._flat(cells[ok]) * self.config.levels + level,
+                      prob[ok].astype(np.float16))
 
     def _add_obstacles(self, points: np.ndarray, cells: np.ndarray) -> None:
         z = points[:, 2]
@@ -176,15 +188,35 @@ class SemanticMap:
         ok = (i >= 0) & (i < rows) & (j >= 0) & (j < cols)
         self.explored_cells.flat[i[ok] * cols + j[ok]] = True
 
-    def sp_map(self, min_height: float | None = None) -> np.ndarray:
+    def _first_level(self, min_height: float | None) -> int:
+        if min_height is None:
+            return 0
+        return max(0, int(math.ceil(min_height / self.config.voxel_height - 1e-9)))
+
+    def _sp_voxels(self, min_height: float | None, threshold: float | None) -> np.ndarray:
+        """Bool (rows, cols, levels - first): the voxels whose peak is over `threshold`
+        (default `sp_threshold`), from the first layer at or above `min_height`."""
+        threshold = self.config.sp_threshold if threshold is None else threshold
+        return self.sp_peak[:, :, self._first_level(min_height):] > threshold
+
+    def sp_map(self, min_height: float | None = None,
+               threshold: float | None = None) -> np.ndarray:
         """2D SP map (float32): the SP voxels above each cell summed over height, i.e. the
         height of SP evidence in voxels, which does not grow with repeated or nearer views.
-        With `min_height`, only voxels whose bottom is at or above it (to leave out the
-        floor)."""
-        start = 0
-        if min_height is not None:
-            start = max(0, int(math.ceil(min_height / self.config.voxel_height - 1e-9)))
-        return (self.sp_voxels[:, :, start:] > 0).sum(axis=2).astype(np.float32)
+        A voxel is SP when its peak probability is over `threshold` (default the map's
+        `sp_threshold`). With `min_height`, only voxels whose bottom is at or above it (to
+        leave out the floor)."""
+        return self._sp_voxels(min_height, threshold).sum(axis=2).astype(np.float32)
+
+    def sp_points(self, cells: np.ndarray, min_height: float | None = None,
+                  threshold: float | None = None) -> np.ndarray:
+        """World points (N, 3), the centres of the SP voxels over the map cells of the bool
+        mask `cells` (a region of `sp_instances`): where the map saw SP there."""
+        voxels = self._sp_voxels(min_height, threshold) & np.asarray(cells, bool)[..., None]
+        i, j, level = np.nonzero(voxels)
+        xy = self.grid.centres(np.stack([i, j], axis=1))
+        z = (level + self._first_level(min_height) + 0.5) * self.config.voxel_height
+        return np.column_stack([xy, z]).reshape(-1, 3)
 
     def occupied(self) -> np.ndarray:
         return self.obstacle_hits >= self.config.min_obstacle_hits
@@ -207,10 +239,12 @@ class SemanticMap:
             raise ImageError("area_mask has no cells; coverage of an empty area is undefined")
         return float(self.explored_cells[area_mask].mean())
 
-    def sp_instances(self, min_height: float | None = None) -> np.ndarray:
-        """int32 map of the 8-connected SP regions with at least `min_sp_cells` cells,
-        numbered 1..K (0 = none)."""
-        labels, count = ndimage.label(self.sp_map(min_height) > 0, structure=_EIGHT_CONNECTED)
+    def sp_instances(self, min_height: float | None = None,
+                     threshold: float | None = None) -> np.ndarray:
+        """int32 map of the 8-connected SP regions (at `threshold`, default `sp_threshold`)
+        with at least `min_sp_cells` cells, numbered 1..K (0 = none)."""
+        labels, count = ndimage.label(self.sp_map(min_height, threshold) > 0,
+                                      structure=_EIGHT_CONNECTED)
         sizes = np.bincount(labels.reshape(-1), minlength=count + 1)
         keep = sizes >= self.config.min_sp_cells
         keep[0] = False
@@ -219,7 +253,7 @@ class SemanticMap:
         return renumber[labels]
 
     def largest_sp_instance(self, min_height: float | None = None) -> np.ndarray | None:
-        """The SP region with the largest map area (the eSP navigation goal), or None."""
+        """The SP region with the largest map area, or None."""
         instances = self.sp_instances(min_height)
         sizes = np.bincount(instances.reshape(-1))
         if sizes.size < 2:

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from sp_drake.esp.place_geometry import (base_from_world, free_above, free_run, grasp_target,
-                                         obstacle_top, world_from_base)
+                                         obstacle_top, pull_in_points, snap_to_surface,
+                                         world_from_base)
 from sp_drake.perception.grid import GridSpec
 
 
@@ -72,3 +73,30 @@ def test_overhang_is_the_board_above():
     cloud = np.array([[0.0, 0.0, 0.5], [0.05, 0.0, 0.9], [0.0, 0.05, 1.3], [1.0, 0.0, 0.6]])
     assert overhang_height(cloud, (0.0, 0.0, 0.5), radius=0.2) == pytest.approx(0.9)
     assert overhang_height(cloud, (1.0, 0.0, 0.6), radius=0.2) == np.inf
+
+
+def _table_cloud(x_range, y_range, z, spacing=0.02):
+    xs, ys = np.arange(*x_range, spacing), np.arange(*y_range, spacing)
+    return np.array([[x, y, z] for x in xs for y in ys])
+
+
+def test_pull_in_walks_towards_the_base_on_the_same_surface_and_stops_short_of_the_edge():
+    table = _table_cloud((0.0, 1.0), (0.0, 0.6), 0.75)  # edge nearest the base at y = 0
+    floor = _table_cloud((0.0, 1.0), (-1.0, -0.02), 0.0)
+    cloud = np.vstack([table, floor])
+    point, base = np.array([0.5, 0.45, 0.75]), (0.5, -0.6)
+    pulled = pull_in_points(point, base, cloud, distances=[0.3, 0.1, 0.2, 0.4], margin=0.1)
+    assert pulled[:, 1].round(2).tolist() == [0.35, 0.25, 0.15]  # nearest first; 0.4 is
+    assert np.allclose(pulled[:, [0, 2]], [0.5, 0.75])  # within 0.1 of the edge: refused
+    # A surface at another height (a shelf board below) is not the same receptacle.
+    shelf = _table_cloud((0.0, 1.0), (0.0, 0.6), 0.40)
+    assert len(pull_in_points(point, base, shelf, distances=[0.1, 0.2], margin=0.1)) == 0
+    assert len(pull_in_points(point, base, np.zeros((0, 3)), distances=[0.1], margin=0.1)) == 0
+
+
+def test_snap_to_surface_sets_voxel_centres_on_the_measured_surface():
+    cloud = _table_cloud((0.0, 1.0), (0.0, 0.6), 0.737)
+    points = np.array([[0.5, 0.3, 0.725], [3.0, 3.0, 0.725], [0.5, 0.3, 0.425]])
+    snapped = snap_to_surface(points, cloud, xy_radius=0.05, dz=0.05)
+    assert snapped[:, 2] == pytest.approx([0.737, 0.725, 0.425])  # unseen or far: kept
+    assert np.array_equal(snapped[:, :2], points[:, :2])

@@ -129,6 +129,33 @@ def test_largest_sp_instance_picks_the_bigger_blob():
     assert m.largest_sp_instance(min_height=0.1) is None  # all on the floor
 
 
+def test_the_map_keeps_each_voxels_peak_probability_for_a_lower_threshold():
+    X_WC = _looking_down(2.0)  # 1 cm per pixel on the floor
+    depth = np.full((K.height, K.width), 2.0, np.float32)
+    sp = np.zeros(depth.shape, np.float32)
+    sp[20:60, 20:60] = 0.3  # a likely place, under the SP threshold
+    sp[100:200, 200:300] = 0.7
+    m = SemanticMap(GRID, MapConfig())
+    m.integrate(depth, sp, K, X_WC)
+    m.integrate(depth, np.zeros(depth.shape, np.float32), K, X_WC)  # a later miss keeps it
+    assert m.sp_instances().max() == 1
+    assert m.sp_instances(threshold=0.25).max() == 2
+    assert m.sp_instances(threshold=0.8).max() == 0
+    weak = m.sp_instances(threshold=0.25) > 0
+    weak &= ~(m.sp_instances() > 0)
+    points = m.sp_points(weak, threshold=0.25)
+    assert 60 <= len(points) <= 90  # a 0.4 m square of 5 cm cells
+    assert np.allclose(points[:, 2], 0.025)  # the floor layer's centre
+    assert np.all(np.abs(points[:, :2] - [-1.2, 0.8]).max(axis=1) < 0.25)
+    assert len(m.sp_points(weak)) == 0  # nothing there over 0.5
+    assert len(m.sp_points(weak, min_height=0.1, threshold=0.25)) == 0
+
+
+def test_a_fallback_threshold_over_the_sp_threshold_is_refused():
+    with pytest.raises(ConfigError, match="fallback_sp_threshold"):
+        MapConfig(sp_threshold=0.5, fallback_sp_threshold=0.6).check()
+
+
 def test_copy_is_independent():
     X_WC = _looking_down(2.0)
     depth = np.full((K.height, K.width), 2.0, np.float32)
