@@ -72,6 +72,8 @@ class EspConfig:
     time_step: float = 0.01  # s, plant (SAP)
     max_sim_time: float = 150.0  # s, then the episode times out
     navigation_margin: float = 0.2  # m from the SP region to the robot's footprint
+    # m: a region no pose within navigation_margin reaches is tried again from this far
+    navigation_far_margin: float = 0.5
     map: MapConfig = field(default_factory=MapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -89,6 +91,8 @@ class EspConfig:
             raise ConfigError("esp config: control_period must be at least time_step")
         expect(self.navigation_margin >= 0, "navigation_margin", self.navigation_margin,
                ">= 0 m")
+        expect(self.navigation_far_margin >= self.navigation_margin, "navigation_far_margin",
+               self.navigation_far_margin, f">= navigation_margin ({self.navigation_margin})")
         self.map.check()
         self.planner.check()
         self.follower.check()

@@ -98,16 +98,22 @@ class ExploreAndNavigate:
         self._fail(m, obs, "wrong_sp", "no_sp: the SP map is empty after exploring")
 
     def _phase_plan_goal(self, m, obs) -> None:
+        """A path to a pose within the navigation margin of an SP region, largest first;
+        with none, within the far margin (the arm then reaches in, pulling the point in
+        along the surface when its middle is too far)."""
         valid = self._valid(obs.map)
-        reach = self.config.planner.robot_radius + self.config.navigation_margin
-        while m.candidates:
-            region = m.candidates.pop(0)
-            goals = goal_poses(region, valid, obs.map.grid, max_distance=reach,
-                               robot_xy=obs.base[:2])
-            if len(goals) and self._plan_to(m, obs, valid, goals):
-                m.goal_region = region
-                return self._enter(m, obs, "navigate")
-            m.events.append((round(obs.t, 2), "goal_unreachable", f"{int(region.sum())} cells"))
+        near = self.config.planner.robot_radius + self.config.navigation_margin
+        far = self.config.planner.robot_radius + self.config.navigation_far_margin
+        for reach in dict.fromkeys((near, max(near, far))):
+            for region in m.candidates:
+                goals = goal_poses(region, valid, obs.map.grid, max_distance=reach,
+                                   robot_xy=obs.base[:2])
+                if len(goals) and self._plan_to(m, obs, valid, goals):
+                    m.goal_region, m.goal_reach = region, reach
+                    return self._enter(m, obs, "navigate", "" if reach == near
+                                       else f"from up to {reach:.2f} m")
+                m.events.append((round(obs.t, 2), "goal_unreachable",
+                                 f"{int(region.sum())} cells within {reach:.2f} m"))
         self._fail(m, obs, "navigation", "no_path: no SP instance can be reached")
 
     def _phase_navigate(self, m, obs) -> None:
@@ -118,8 +124,7 @@ class ExploreAndNavigate:
             if m.replans > 3:
                 return self._fail(m, obs, "navigation", "blocked: replanned 3 times")
             valid = self._valid(obs.map)
-            reach = self.config.planner.robot_radius + self.config.navigation_margin
-            goals = goal_poses(m.goal_region, valid, obs.map.grid, max_distance=reach,
+            goals = goal_poses(m.goal_region, valid, obs.map.grid, max_distance=m.goal_reach,
                                robot_xy=obs.base[:2])
             if not len(goals) or not self._plan_to(m, obs, valid, goals):
                 return self._fail(m, obs, "navigation", "no_path: the goal became unreachable")

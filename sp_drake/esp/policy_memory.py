@@ -50,6 +50,7 @@ class PolicyMemory:
     turns: int = 0
     goal_region: np.ndarray | None = None  # map cells of the chosen SP instance
     goal_threshold: float = 0.5  # the SP probability the goal region's voxels are over
+    goal_reach: float = 0.0  # m, how far from the goal region the goal poses may be
     goal_pose: np.ndarray | None = None
     candidates: list = field(default_factory=list)  # other SP instances, largest first
     place_point: np.ndarray | None = None  # world (3,)

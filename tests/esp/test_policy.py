@@ -70,3 +70,16 @@ def test_an_unusable_frame_ends_the_episode_as_a_perception_failure(station):
     assert memory.reason.startswith("nan_depth")
     held = policy.GetOutputPort("desired_state").Eval(context)
     assert held[0] == pytest.approx(START[0], abs=1e-6)  # and the robot holds still
+
+
+def test_esp_config_refuses_a_far_margin_under_the_near_one_and_a_bad_pull_in():
+    from sp_drake.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="navigation_far_margin"):
+        EspConfig(navigation_margin=0.3, navigation_far_margin=0.1).check()
+    config = EspConfig()
+    config.place.pull_in = [0.1, 0.0]
+    with pytest.raises(ConfigError, match="pull_in"):
+        config.check()
+    config.place.pull_in = []  # never pull in
+    config.check()
