@@ -301,7 +301,10 @@ def _inpaint_build(args) -> int:
                            max_mask_fraction=args.max_mask_fraction,
                            distractors=list(args.distractors),
                            targets_per_image=args.targets_per_image,
-                           val_fraction=args.val_fraction, splits=args.splits)
+                           val_fraction=args.val_fraction, splits=args.splits,
+                           redetector=args.redetector,
+                           **({} if args.feature_similarity is None
+                              else {"feature_similarity": args.feature_similarity}))
     s = build_dataset(args.out, config, images=args.images, annotations=args.annotations,
                       from_sim=args.from_sim, executor=executor,
                       progress=not args.quiet and sys.stderr.isatty())
@@ -587,6 +590,12 @@ def build_parser() -> argparse.ArgumentParser:
                     help="photos: share of images put in the val split")
     ib.add_argument("--splits", nargs="+", default=["train", "val", "test"],
                     choices=["train", "val", "test"], help="--from-sim: source splits used")
+    ib.add_argument("--redetector", default="features", choices=["features", "appearance"],
+                    help="the filter's re-detection of the removed instances: frozen "
+                         "ImageNet features or pixels still alike")
+    ib.add_argument("--feature-similarity", dest="feature_similarity", type=float,
+                    help="features: the mean cosine over a mask above which the object "
+                         "is still there (default: the calibrated value)")
     _add_executor_flags(ib, workers=2)
     ib.add_argument("--seed", type=int, default=0)
     ib.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -19,10 +19,15 @@ from sp_drake.sim.truth.labels import decode_label
 from tests.data.test_inpaint_stages import textured
 
 
+# The tiny 64 x 48 images are too small for the feature re-detector (3 x 4 cells at stride
+# 16, all context), so the pipeline's mechanics are tested with the appearance one.
+TINY = dict(targets_per_image=0, redetector="appearance")
+
+
 def test_sim_pipeline_writes_valid_samples(tiny_dataset, tmp_path):
     src, _ = tiny_dataset
     out = tmp_path / "inp"
-    s = build_dataset(out, InpaintConfig(targets_per_image=0), from_sim=src, progress=False)
+    s = build_dataset(out, InpaintConfig(**TINY), from_sim=src, progress=False)
     assert validate_dataset(out) == []
     records = read_manifest(out)
     assert s["samples"] == len(records) > 0 and s["failed"] == 0
@@ -41,9 +46,20 @@ def test_sim_pipeline_writes_valid_samples(tiny_dataset, tmp_path):
         build_dataset(out, InpaintConfig(seed=1), from_sim=src, progress=False)
 
 
+def test_the_feature_filter_records_its_evidence_and_discards_by_it(tiny_dataset, tmp_path):
+    src, _ = tiny_dataset
+    config = InpaintConfig(targets_per_image=0, enhance=["none"])
+    s = build_dataset(tmp_path / "inp", config, from_sim=src, progress=False)
+    checks = [c for p in read_parts(tmp_path / "inp") for c in p["filter"]]
+    assert checks and all(len(c["similarity"]) == 4 for c in checks)
+    discarded = [c["similarity"][2] > config.feature_similarity for c in checks]
+    assert [not c["passed"] for c in checks] == discarded
+    assert s["discarded"] == sum(discarded)
+
+
 def test_resume_after_interruption(tiny_dataset, tmp_path, monkeypatch):
     src, _ = tiny_dataset
-    config = InpaintConfig(targets_per_image=0, enhance=["noise-denoise"])
+    config = InpaintConfig(**TINY, enhance=["noise-denoise"])
     clean = tmp_path / "clean"
     build_dataset(clean, config, from_sim=src, progress=False)
 
@@ -96,8 +112,8 @@ def _photos(tmp_path):
 def test_photos_with_coco_annotations(tmp_path):
     folder, coco = _photos(tmp_path)
     out = tmp_path / "web"
-    s = build_dataset(out, InpaintConfig(targets_per_image=0), images=folder,
-                      annotations=coco, progress=False)
+    s = build_dataset(out, InpaintConfig(**TINY), images=folder, annotations=coco,
+                      progress=False)
     assert validate_dataset(out) == []
     records = read_manifest(out)
     assert s["sources"] == 2 and "truly_failed" not in s

@@ -9,7 +9,9 @@ import pytest
 from sp_drake.data.inpaint.categories import OBJECT_NAMES, RECEPTACLE_NAMES, map_name
 from sp_drake.data.inpaint.detectors import CocoAnnotations, Detection
 from sp_drake.data.inpaint.enhancers import make_enhancer
-from sp_drake.data.inpaint.filter import AppearanceMatcher, check_removal, remaining_fraction
+from sp_drake.data.inpaint.config import InpaintConfig
+from sp_drake.data.inpaint.filter import (FEATURE_LEVEL, AppearanceMatcher, FeatureMatcher,
+                                          check_removal, remaining_fraction)
 from sp_drake.data.inpaint.inpainters import dilate, make_inpainter, too_large
 from sp_drake.data.inpaint.pipeline import eligible_targets, sample_distractors, sample_targets
 from sp_drake.data.inpaint.sources import SourceImage
@@ -61,6 +63,35 @@ def test_filter_discards_a_failed_inpaint():
     free = textured()
     assert remaining_fraction(failed, image, free, mask) == 1.0
     assert remaining_fraction(free, image, free, mask) == 0.0
+
+
+def test_feature_filter_sees_an_object_that_a_smoothing_inpainter_left_behind():
+    bg = textured(96, 128)
+    image, mask = with_square(bg, y0=30, x0=40, size=24)
+    image[mask] = np.where((np.indices((24, 24)).sum(0) // 4 % 2)[..., None].repeat(3, -1)
+                           .reshape(-1, 3).astype(bool), 230, 20)  # a checked object
+    square = Detection("vase", mask, 4001)
+    removed = make_inpainter("telea").inpaint(image, dilate(mask, 0.02), None)
+    matcher = FeatureMatcher(image, [square])
+    assert check_removal([square], matcher.detect(removed)).passed
+    gone = matcher.scores[4001][FEATURE_LEVEL]
+    # A failed removal that only softened the object: every pixel moved by more than the
+    # colour tolerance, so the appearance matcher finds nothing; its features still match.
+    softened = image.copy()
+    softened[mask] = (0.85 * image[mask] + 0.15 * 128).astype(np.uint8) + 1
+    assert check_removal([square], AppearanceMatcher(image, [square]).detect(softened)).passed
+    result = check_removal([square], matcher.detect(softened))
+    assert not result.passed and result.instance == 4001
+    assert matcher.scores[4001][FEATURE_LEVEL] > gone + 0.2
+    assert matcher.detect(image) == [square]
+    assert matcher.scores[4001] == pytest.approx([1.0] * 4)  # every level
+
+
+def test_inpaint_config_refuses_an_unknown_redetector_and_a_bad_similarity():
+    with pytest.raises(ConfigError, match="redetector"):
+        InpaintConfig(redetector="owl").check()
+    with pytest.raises(ConfigError, match="feature_similarity"):
+        InpaintConfig(feature_similarity=1.5).check()
 
 
 def test_masks_are_dilated_and_large_ones_dropped():

@@ -4,6 +4,7 @@ resumed build must use the same)."""
 from dataclasses import asdict, dataclass, field
 
 from sp_drake.data.inpaint.enhancers import ENHANCERS
+from sp_drake.data.inpaint.filter import FEATURE_SIMILARITY, REDETECTORS
 from sp_drake.data.inpaint.inpainters import INPAINTERS
 from sp_drake.errors import ConfigError
 from sp_drake.typed_yaml import check_finite, expect
@@ -23,10 +24,19 @@ class InpaintConfig:
     distractors: list[int] = field(default_factory=lambda: [1, 4])  # [min, max] instances
     targets_per_image: int = 1  # target categories per source image (0: every eligible)
     iou_threshold: float = 0.9  # the filter's re-detection IoU
+    # The filter's stand-in re-detector where the detector reads annotations, not pixels:
+    # features (frozen ImageNet features still alike) | appearance (pixels still alike).
+    redetector: str = "features"
+    feature_similarity: float = FEATURE_SIMILARITY
     val_fraction: float = 0.0  # photos: share of source images put in the val split
     splits: list[str] = field(default_factory=lambda: ["train", "val", "test"])  # sim
 
     def check(self) -> "InpaintConfig":
+        if self.redetector not in REDETECTORS:
+            raise ConfigError(f"redetector {self.redetector!r}: expected one of "
+                              f"{', '.join(REDETECTORS)}")
+        expect(-1 <= self.feature_similarity <= 1, "feature_similarity",
+               self.feature_similarity, "a cosine in [-1, 1]")
         if self.inpainter not in INPAINTERS:
             raise ConfigError(f"inpainter {self.inpainter!r}: expected one of "
                               f"{', '.join(INPAINTERS)}")

@@ -19,7 +19,7 @@ from sp_drake.data.format import sample_files, scene_dir, write_part, write_samp
 from sp_drake.data.inpaint.config import InpaintConfig
 from sp_drake.data.inpaint.detectors import Detection, Detector, Segmenter
 from sp_drake.data.inpaint.enhancers import Enhancer
-from sp_drake.data.inpaint.filter import AppearanceMatcher, check_removal, remaining_fraction
+from sp_drake.data.inpaint.filter import check_removal, redetector, remaining_fraction
 from sp_drake.data.inpaint.inpainters import Inpainter, dilate, too_large
 from sp_drake.data.inpaint.sources import LoadedImage, SourceImage, key_seed
 from sp_drake.errors import SPError
@@ -144,13 +144,15 @@ def _process(image: LoadedImage, index, config, stages: Stages, root, part) -> N
         removed = target + distractors
         mask = dilate(np.logical_or.reduce([d.mask for d in removed]), config.dilate)
         inpainted = stages.inpainter.inpaint(rgb, mask, rng)
-        redetector = (stages.detector if stages.detector.sees_pixels
-                      else AppearanceMatcher(rgb, removed))
-        result = check_removal(removed, redetector.detect(inpainted, image),
-                               config.iou_threshold)
+        again = (stages.detector if stages.detector.sees_pixels
+                 else redetector(config.redetector, rgb, removed, config.feature_similarity))
+        result = check_removal(removed, again.detect(inpainted, image), config.iou_threshold)
         free = image.render_free([d.instance_id for d in removed]) if image.render_free \
             else None
         check = {"category": category, "passed": result.passed, "worst_iou": result.worst_iou}
+        if getattr(again, "scores", None):  # the feature matcher's evidence, to calibrate it:
+            # per level, the most alike of the removed instances
+            check["similarity"] = np.max(list(again.scores.values()), axis=0).tolist()
         if free is not None:
             check["truly_failed"] = any(
                 remaining_fraction(inpainted, rgb, free.rgb, d.mask) > TRULY_FAILED
