@@ -156,32 +156,40 @@ class Place:
         return max(min(goal_lift + needed, goal_lift + room, lift_max), goal_lift)
 
     def _solve_ik(self, m, obs, base_pose, cloud):
-        """IK above the placement point; if it is just out of reach, above a point a little
-        along the base's x (the slab extends `slab_xy_radius` around its centre), then
-        above points of the same surface pulled in towards the base (seen in `cloud`),
-        which become the placement point."""
-        place = self.config.place
-        pulled = pull_in_points(m.place_point, base_pose[:2], cloud, distances=place.pull_in,
-                                margin=self.object_radius + 0.03)
-        for point in (m.place_point, *pulled):
-            point_B = base_from_world(point[None], base_pose)[0]
-            for shift in place.ik_shifts:
-                target = grasp_target(point_B + [shift, 0.0, 0.0], self.hang,
-                                      release_clearance=place.release_clearance,
-                                      object_clearance=place.object_clearance)
-                result = self.ik.solve(target, wrist="level", initial=PLACE_START,
-                                       limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
+        """IK above the placement point; if it is out of reach, above points of the same
+        surface pulled in towards the base (seen in `cloud`), the first one reached
+        becoming the placement point."""
+        result, target = self._ik_above(m.place_point, base_pose)
+        if not result.success:
+            for point in pull_in_points(m.place_point, base_pose[:2], cloud,
+                                        distances=self.config.place.pull_in,
+                                        margin=self.object_radius + 0.03):
+                result, target = self._ik_above(point, base_pose)
                 if result.success:
+                    pull = float(np.hypot(*(point[:2] - m.place_point[:2])))
+                    m.events.append((round(obs.t, 2), "pulled_in",
+                                     f"{pull:.2f} m towards the base"))
+                    m.place_point = point
                     break
-            if result.success:
-                break
-        if result.success and point is not m.place_point:
-            pull = float(np.hypot(*(point[:2] - m.place_point[:2])))
-            m.events.append((round(obs.t, 2), "pulled_in", f"{pull:.2f} m towards the base"))
-            m.place_point = point
         m.events.append((round(obs.t, 2), "ik", f"target {np.round(target, 3).tolist()}, "
                                                 f"error {result.error:.4f} m"))
         return Solved(result.success, result.joints, result.reason, target)
+
+    def _ik_above(self, point, base_pose):
+        """IK for the grasp centre above world `point`; if it is just out of reach, above a
+        point a little along the base's x (the slab extends `slab_xy_radius` around its
+        centre). Returns (the IK result, its base-frame target)."""
+        place = self.config.place
+        point_B = base_from_world(np.asarray(point)[None], base_pose)[0]
+        for shift in place.ik_shifts:
+            target = grasp_target(point_B + [shift, 0.0, 0.0], self.hang,
+                                  release_clearance=place.release_clearance,
+                                  object_clearance=place.object_clearance)
+            result = self.ik.solve(target, wrist="level", initial=PLACE_START,
+                                   limits={"joint_wrist_yaw": PLACE_YAW_RANGE})
+            if result.success:
+                break
+        return result, target
 
     def _arm_at_goal(self, m, obs, slack: float = 1.0) -> bool:
         """Lift, extension and yaw within tolerance and still; the wrist pitch only roughly
