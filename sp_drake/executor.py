@@ -56,8 +56,16 @@ class Executor:
         """Torch threads for a task: the cores a local worker shares with the others, or
         the CPUs a Ray task holds."""
         if self.kind == "local":
-            return max(1, (os.cpu_count() or 1) // self.workers)
+            return max(1, usable_cores() // self.workers)
         return max(1, int(cost.cpus))
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity, e.g. under `taskset`), else all."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:
+        return os.cpu_count() or 1
 
 
 @dataclass(frozen=True)
@@ -66,6 +74,10 @@ class TaskCost:
 
     cpus: float = 1.0
     memory_mb: int = 0  # 0: not declared
+    # Tasks one worker process runs before a fresh one takes over (0: no limit), for tasks
+    # whose memory is not all given back (an eSP episode's diagram keeps ~0.3 GB in a
+    # house); with a limit, even one local worker runs apart from this process.
+    max_per_worker: int = 0
 
 
 def _no_setup():
@@ -107,7 +119,7 @@ def run_tasks(task: Callable, jobs: Iterable, *, executor: Executor = Executor()
 
     if executor.kind == "ray":
         yield from _run_ray(task, jobs, executor, setup, setup_args, failed, cost)
-    elif executor.workers <= 1:
+    elif executor.workers <= 1 and not cost.max_per_worker:
         for job in jobs:
             try:
                 result = _call(task, setup, setup_args, job)
@@ -116,43 +128,50 @@ def run_tasks(task: Callable, jobs: Iterable, *, executor: Executor = Executor()
                 continue
             yield job, result
     else:
-        yield from _run_pool(task, jobs, executor, setup, setup_args, failed)
+        yield from _run_pool(task, jobs, executor, setup, setup_args, failed,
+                             cost.max_per_worker)
     if failures and on_failure is None:
         raise SPError(f"{len(failures)} of {len(jobs)} tasks failed; the first: "
                       f"{failures[0][1]}")
 
 
-def _run_pool(task, jobs, executor: Executor, setup, setup_args, failed) -> Iterator:
-    """A spawn pool (VTK and Drake are not fork-safe). A lost worker breaks the whole
-    pool: the unfinished jobs go to a new one, each at most `max_retries` more times."""
+def _run_pool(task, jobs, executor: Executor, setup, setup_args, failed,
+              max_per_worker: int = 0) -> Iterator:
+    """A spawn pool (VTK and Drake are not fork-safe). With `max_per_worker`, the jobs go
+    in rounds of that many per worker, each round to fresh workers. A lost worker breaks
+    the whole pool: the unfinished jobs go to a new one, each at most `max_retries` more
+    times."""
     context = multiprocessing.get_context("spawn")
-    todo = list(range(len(jobs)))
     attempts = [0] * len(jobs)
-    while todo:
-        with ProcessPoolExecutor(max_workers=executor.workers, mp_context=context) as pool:
-            futures = {pool.submit(_call, task, setup, setup_args, jobs[i]): i for i in todo}
-            todo = []
-            pending = set(futures)
-            while pending:
-                done, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    i = futures[future]
-                    try:
-                        result = future.result()
-                    except BrokenProcessPool:
-                        attempts[i] += 1
-                        if attempts[i] > executor.max_retries:
-                            failed(jobs[i], f"worker lost {attempts[i]} times")
-                        else:
-                            todo.append(i)
-                        continue
-                    except Exception as e:  # noqa: BLE001 - recorded, the batch goes on
-                        failed(jobs[i], f"{type(e).__name__}: {e}")
-                        continue
-                    yield jobs[i], result
-        if todo:
-            logger.warning("a worker process was lost; %d unfinished tasks go to a new pool",
-                           len(todo))
+    size = executor.workers * max_per_worker if max_per_worker else max(1, len(jobs))
+    rounds = [list(range(len(jobs)))[k:k + size] for k in range(0, len(jobs), size)]
+    for todo in rounds:
+        while todo:
+            with ProcessPoolExecutor(max_workers=executor.workers, mp_context=context) as pool:
+                futures = {pool.submit(_call, task, setup, setup_args, jobs[i]): i
+                           for i in todo}
+                todo = []
+                pending = set(futures)
+                while pending:
+                    done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for future in done:
+                        i = futures[future]
+                        try:
+                            result = future.result()
+                        except BrokenProcessPool:
+                            attempts[i] += 1
+                            if attempts[i] > executor.max_retries:
+                                failed(jobs[i], f"worker lost {attempts[i]} times")
+                            else:
+                                todo.append(i)
+                            continue
+                        except Exception as e:  # noqa: BLE001 - recorded, the batch goes on
+                            failed(jobs[i], f"{type(e).__name__}: {e}")
+                            continue
+                        yield jobs[i], result
+            if todo:
+                logger.warning("a worker process was lost; %d unfinished tasks go to a new "
+                               "pool", len(todo))
 
 
 def ray_module():
@@ -174,7 +193,10 @@ def _run_ray(task, jobs, executor: Executor, setup, setup_args, failed,
         ray.init(**options, include_dashboard=False, logging_level=logging.WARNING,
                  log_to_driver=False)
     try:
-        remote = ray.remote(_call).options(
+        # max_calls is a property of the remote function, not one of its options.
+        function = (ray.remote(max_calls=cost.max_per_worker)(_call) if cost.max_per_worker
+                    else ray.remote(_call))
+        remote = function.options(
             num_cpus=cost.cpus, max_retries=executor.max_retries, retry_exceptions=False,
             **({"memory": cost.memory_mb * 2**20} if cost.memory_mb else {}))
         refs = {remote.remote(task, setup, setup_args, job): i for i, job in enumerate(jobs)}

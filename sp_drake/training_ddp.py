@@ -15,6 +15,7 @@ import torch
 import torch.distributed as dist
 
 from sp_drake.errors import ConfigError, SPError
+from sp_drake.executor import usable_cores
 from sp_drake.training_config import TrainConfig
 
 # How long the other ranks wait for rank 0's validation and checkpoint (and any collective)
@@ -38,17 +39,13 @@ def world_size(nproc: int) -> int:
     return max(nproc, launched)
 
 
-def _cores() -> int:
-    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-
-
 @contextmanager
 def process_group():
     """The default process group from the environment (RANK, WORLD_SIZE, MASTER_ADDR,
     MASTER_PORT; torchrun's or `_worker`'s), gloo: the loop trains on the CPU (a CUDA
     device path would take nccl and torch's SyncBatchNorm). Each process uses
     cores / (its node's processes) threads."""
-    torch.set_num_threads(max(1, _cores() // int(os.environ.get(
+    torch.set_num_threads(max(1, usable_cores() // int(os.environ.get(
         "LOCAL_WORLD_SIZE", os.environ["WORLD_SIZE"]))))
     dist.init_process_group("gloo", init_method="env://", timeout=DDP_TIMEOUT)
     try:

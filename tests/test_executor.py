@@ -119,3 +119,15 @@ def test_an_evaluation_in_shards_is_the_evaluation_in_one_go(tiny_dataset):
     for n, shard_size in ((len(dataset) + 1, 2), (-1, 2), (2, 0)):
         with pytest.raises(ConfigError, match="expected an integer"):
             evaluate_split("random", {}, root, "train", n=n, shard_size=shard_size)
+
+
+def _pid(state, job) -> int:
+    return os.getpid()
+
+
+def test_workers_are_replaced_after_their_task_limit():
+    pids = [r for _, r in run_tasks(_pid, range(6), executor=Executor(workers=1),
+                                    cost=TaskCost(max_per_worker=2))]
+    assert len(set(pids)) == 3 and os.getpid() not in pids
+    same = [r for _, r in run_tasks(_pid, range(3), executor=Executor(workers=1))]
+    assert set(same) == {os.getpid()}  # no limit, one worker: in this process
