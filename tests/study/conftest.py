@@ -56,9 +56,12 @@ def server(tiny_study):
 
 def serve_in_process(root) -> tuple[subprocess.Popen, str]:
     """`sp-drake study serve` in its own process on a free port; (process, base URL)."""
+    # Ctrl-C must reach it even when the tests run as a background job, whose SIGINT a
+    # shell sets to "ignore" (a Python started so never raises KeyboardInterrupt).
     proc = subprocess.Popen([sys.executable, "-m", "sp_drake.cli", "study", "serve",
                              str(root), "--port", "0"], stdout=subprocess.PIPE,
-                            stderr=subprocess.DEVNULL, text=True)
+                            stderr=subprocess.DEVNULL, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     line = proc.stdout.readline()
     assert "participants open http://127.0.0.1:" in line, line
     return proc, line.split()[-1].rstrip("/")
