@@ -4,7 +4,13 @@ simulation's real-time factor (simulated / wall seconds) and wall time per compo
 events and diagram overhead), as medians over episodes of held-out scenes, for each SP
 method asked for. Writes benchmarks/results/esp.json.
 
+With --rooms, the same figures against the size of the home instead: for each number of
+rooms (1: the one-room scenes; more: houses of that many rooms, episodes starting far from
+the goal where the house allows), with the first method; writes
+benchmarks/results/esp_houses.json.
+
     .venv/bin/python benchmarks/esp.py [--episodes 6] [--methods oracle clip-unet]
+    .venv/bin/python benchmarks/esp.py --rooms 1 2 4 6 --episodes 3 --methods oracle
 """
 
 import argparse
@@ -19,7 +25,7 @@ from machine import machine_info  # noqa: E402
 from sp_drake.esp.batch import make_esp_method  # noqa: E402
 from sp_drake.esp.config import EspConfig  # noqa: E402
 from sp_drake.esp.episode_run import run_episode  # noqa: E402
-from sp_drake.esp.episodes import make_episodes  # noqa: E402
+from sp_drake.esp.episodes import make_episodes, make_house_episodes  # noqa: E402
 
 COMPONENTS = ("render", "sp", "mapping", "planning", "control")
 
@@ -59,10 +65,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=6)
     parser.add_argument("--methods", nargs="+", default=["oracle", "clip-unet"])
-    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "esp.json"))
+    parser.add_argument("--rooms", type=int, nargs="+", default=None,
+                        help="figures per number of rooms (e.g. 1 2 4 6) instead of per method")
+    parser.add_argument("--out", default=None, help="default results/esp.json "
+                        "(results/esp_houses.json with --rooms)")
     args = parser.parse_args()
-    episodes = make_episodes(scenes=args.episodes, per_scene=1, split="test", seed=0).episodes
+    results = Path(__file__).parent / "results"
     config = EspConfig()
+    if args.rooms:
+        return by_rooms(args, config, Path(args.out or results / "esp_houses.json"))
+    args.out = args.out or str(results / "esp.json")
+    episodes = make_episodes(scenes=args.episodes, per_scene=1, split="test", seed=0).episodes
     figures = {}
     for name in args.methods:
         figures[name] = measure(name, episodes, config)
@@ -77,6 +90,27 @@ def main() -> None:
            "methods": figures}
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n")
     print(f"wrote {args.out}")
+
+
+def by_rooms(args, config: EspConfig, out: Path) -> None:
+    method = args.methods[0]
+    figures = {}
+    for rooms in args.rooms:
+        if rooms == 1:
+            episodes = make_episodes(scenes=args.episodes, per_scene=1, split="test",
+                                     seed=0).episodes
+        else:
+            episodes = make_house_episodes(houses=args.episodes, per_house=1, split="test",
+                                           seed=0, rooms=(rooms,)).episodes
+        figures[str(rooms)] = f = measure(method, episodes, config)
+        print(f"{rooms} room(s): {f['median_wall_s_per_episode']} s wall / episode, real-time "
+              f"factor {f['median_real_time_factor']}, {f['median_wall_ms_per_step']} ms / "
+              f"step; per component (s): {f['median_wall_s_per_component']}", flush=True)
+    record = {"benchmark": "esp_houses", "machine": machine_info(), "method": method,
+              "camera": [config.camera.width, config.camera.height],
+              "explore_max_steps": config.explore.max_steps, "rooms": figures}
+    out.write_text(json.dumps(record, indent=1) + "\n")
+    print(f"wrote {out}")
 
 
 if __name__ == "__main__":

@@ -40,18 +40,29 @@ def _executor(args):
 
 
 def _scene_sample(args) -> int:
+    from sp_drake.sim.scene.house_sampler import sample_house
+    from sp_drake.sim.scene.plan_figure import write_plan_figure
     from sp_drake.sim.scene.sampler import sample_scene
     from sp_drake.sim.scene.scene_spec import save_scene
 
     _at_least(args, 0, "seed")
-    scene = sample_scene(args.seed, args.room)
+    if args.house is not None and args.room is not None:
+        raise ConfigError("--room and --house exclude each other (a house draws its rooms)")
+    if args.house is not None:
+        scene = sample_house(args.seed, args.house)
+    else:
+        scene = sample_scene(args.seed, args.room)
     path = save_scene(scene, args.out)
+    plan = write_plan_figure(scene, Path(args.plan) if args.plan
+                             else Path(args.out).with_suffix(".png"))
     counts = {}
     for o in scene.objects:
         counts[o.category] = counts.get(o.category, 0) + 1
-    print(f"wrote {path}: {scene.room_type} {scene.room.width:.2f} x {scene.room.depth:.2f} m, "
-          f"{len(scene.furniture)} furniture, {len(scene.objects)} objects "
-          f"({', '.join(f'{n} {c}' for c, n in sorted(counts.items()))})")
+    rooms = (f" ({', '.join(r.name for r in scene.rooms)}, "
+             f"{sum(len(w.doors) for w in scene.walls)} doors)" if scene.is_house else "")
+    print(f"wrote {path}: {scene.room_type}{rooms} {scene.room.width:.2f} x "
+          f"{scene.room.depth:.2f} m, {len(scene.furniture)} furniture, {len(scene.objects)} "
+          f"objects ({', '.join(f'{n} {c}' for c, n in sorted(counts.items()))}); plan {plan}")
     return 0
 
 
@@ -322,13 +333,24 @@ def _inpaint_build(args) -> int:
 
 
 def _esp_episodes(args) -> int:
-    from sp_drake.esp.episodes import make_episodes, save_episodes
+    from sp_drake.esp.episodes import make_episodes, make_house_episodes, save_episodes
 
-    episodes = make_episodes(scenes=args.scenes, per_scene=args.per_scene, split=args.split,
-                             seed=args.seed, categories=args.categories)
+    if args.houses is not None:
+        _at_least(args, 1, "houses")
+        episodes = make_house_episodes(houses=args.houses, per_house=args.per_house,
+                                       split=args.split, seed=args.seed, rooms=args.rooms,
+                                       categories=args.categories)
+    else:
+        episodes = make_episodes(scenes=args.scenes, per_scene=args.per_scene,
+                                 split=args.split, seed=args.seed, categories=args.categories)
     save_episodes(episodes, args.out)
     scenes = len({e.scene_id for e in episodes.episodes})
-    print(f"wrote {len(episodes.episodes)} episodes in {scenes} {args.split} scenes to {args.out}")
+    where = "houses" if args.houses is not None else "scenes"
+    far = sum(e.far_start for e in episodes.episodes)
+    note = (f"; {far} start in a room without a valid receptacle"
+            if args.houses is not None else "")
+    print(f"wrote {len(episodes.episodes)} episodes in {scenes} {args.split} {where} to "
+          f"{args.out}{note}")
     return 0
 
 
@@ -458,7 +480,11 @@ def build_parser() -> argparse.ArgumentParser:
     sample.add_argument("--seed", type=int, default=0)
     sample.add_argument("--room", choices=["living_room", "bedroom", "kitchen", "office"],
                         default=None, help="room type (default: drawn from the seed)")
+    sample.add_argument("--house", type=int, default=None, metavar="ROOMS",
+                        help="a house of this many rooms (1-6: living room, kitchen, "
+                             "bedroom(s), office, a hall) instead of one room")
     sample.add_argument("--out", required=True)
+    sample.add_argument("--plan", help="top-down plan PNG (default: next to --out, .png)")
     sample.set_defaults(func=_scene_sample)
     render = scene.add_parser("render", help="render a scene YAML with ground-truth masks")
     render.add_argument("scene")
@@ -615,6 +641,11 @@ def _add_esp(sub) -> None:
     ep = esp.add_parser("episodes", help="write eSP episodes on held-out dataset scenes")
     ep.add_argument("--scenes", type=int, default=10)
     ep.add_argument("--per-scene", type=int, default=10)
+    ep.add_argument("--houses", type=int, default=None,
+                    help="episodes in this many houses of several rooms instead of rooms")
+    ep.add_argument("--per-house", type=int, default=10)
+    ep.add_argument("--rooms", type=int, nargs="+", default=[3, 4, 5, 6],
+                    help="house sizes, cycled through (default 3 4 5 6)")
     ep.add_argument("--split", default="test", choices=("train", "val", "test"))
     ep.add_argument("--seed", type=int, default=0)
     ep.add_argument("--categories", nargs="+", default=list(ESP_CATEGORIES),

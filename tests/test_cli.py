@@ -13,6 +13,26 @@ from sp_drake.perception.placer import SemanticPlacer
 from sp_drake.sim.scene.scene_spec import load_scene
 
 
+def test_scene_sample_house_writes_plan_and_renders_in_a_room(tmp_path, capsys):
+    path = tmp_path / "house.yaml"
+    assert main(["scene", "sample", "--seed", "7", "--house", "4", "--out", str(path)]) == 0
+    house = load_scene(path)
+    assert house.room_type == "house" and len(house.rooms) == 4
+    plan = cv2.imread(str(tmp_path / "house.png"))
+    assert plan is not None and plan.shape[0] > 200
+    doors = sum(len(w.doors) for w in house.walls)
+    assert f"{doors} doors" in capsys.readouterr().out and doors >= 3
+    out = tmp_path / "render"
+    assert main(["scene", "render", str(path), "--out", str(out),
+                 "--width", "64", "--height", "48"]) == 0
+    record = json.loads((out / "camera.json").read_text())
+    assert record["intrinsics"]["width"] == 64
+    assert main(["scene", "sample", "--house", "2", "--room", "kitchen",
+                 "--out", str(tmp_path / "x.yaml")]) == 2
+    assert main(["scene", "sample", "--house", "9", "--out", str(tmp_path / "x.yaml")]) == 2
+    assert "1 to 6 rooms" in capsys.readouterr().err
+
+
 def test_scene_sample_then_render(tmp_path, capsys):
     scene_path = tmp_path / "scene.yaml"
     assert main(["scene", "sample", "--seed", "7", "--room", "living_room",

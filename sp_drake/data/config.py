@@ -77,12 +77,17 @@ class DatasetConfig:
     # written: training learns from views that show where the object was. Val and test
     # keep every sample (their empty-target views are what RSP and RSR need).
     train_min_target_fraction: float = 0.0
+    # 0: every scene is one room, the room types in turn; 2..6: every scene is a house of
+    # that many rooms (each view is taken inside one room; a doorway may show the next).
+    house_rooms: int = 0
 
     def check(self) -> "DatasetConfig":
         check_finite(self, "")
         expect(self.seed >= 0, "seed", self.seed, ">= 0 (numpy seeds are non-negative)")
         if self.scenes < 1:
             raise ConfigError(f"scenes must be >= 1, got {self.scenes}")
+        expect(self.house_rooms == 0 or 2 <= self.house_rooms <= 6, "house_rooms",
+               self.house_rooms, "0 (single rooms) or 2..6 rooms a house")
         if set(self.splits) - {"train", "val", "test"} or not self.splits:
             raise ConfigError(f"splits must name train/val/test fractions, got {self.splits}")
         if any(f < 0 for f in self.splits.values()) or abs(sum(self.splits.values()) - 1) > 1e-6:

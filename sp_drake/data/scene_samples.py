@@ -16,6 +16,8 @@ from sp_drake.data.viewpoints import coverage, object_candidates, random_viewpoi
 from sp_drake.errors import SPError
 from sp_drake.sim.truth.ground_truth import ground_truth
 from sp_drake.sim.render.renderer import SceneRenderer
+from sp_drake.sim.scene.house_sampler import sample_house
+from sp_drake.sim.scene.house_spec import HOUSE
 from sp_drake.sim.scene.sampler import sample_scene
 from sp_drake.sim.scene.scene_spec import ROOM_TYPES, save_scene
 from sp_drake.vocabulary import OBJECT_CATEGORIES
@@ -68,7 +70,8 @@ def _views(renderer: SceneRenderer, scene, config: DatasetConfig, rng) -> list:
 
 def _new_part(config: DatasetConfig, scene_id: int) -> dict:
     return {"scene_id": scene_id, "scene_seed": scene_seed(config, scene_id),
-            "room_type": ROOM_TYPES[scene_id % len(ROOM_TYPES)],
+            "room_type": (HOUSE if config.house_rooms
+                          else ROOM_TYPES[scene_id % len(ROOM_TYPES)]),
             "split": split_of(config, scene_id), "status": "ok", "error": "", "samples": [],
             "dropped_train_samples": 0}
 
@@ -102,7 +105,8 @@ def record_failed_scene(config: DatasetConfig, scene_id: int, root, reason: str)
 
 def _render_scene(config, scene_id, seed, room_type, split, root) -> tuple[list[dict], int]:
     """The records of a scene's samples, and how many train samples had too little target."""
-    scene = sample_scene(seed, room_type)
+    scene = (sample_house(seed, config.house_rooms) if config.house_rooms
+             else sample_scene(seed, room_type))
     save_scene(scene, Path(root) / scene_file(scene_id))  # geometry, materials and lights
     renderer = SceneRenderer(scene, camera=config.camera)
     handles = renderer.station.scene

@@ -18,7 +18,8 @@ from sp_drake.data.config import ViewpointConfig
 from sp_drake.sim.render.cameras import look_at, look_from
 from sp_drake.sim.scene.footprints import Rect, overlaps
 from sp_drake.sim.scene.free_space import free_spots
-from sp_drake.sim.scene.scene_spec import FLOOR, ObjectSpec, SceneSpec
+from sp_drake.sim.scene.house_spec import RoomRegion, room_at
+from sp_drake.sim.scene.scene_spec import FLOOR, ObjectSpec, SceneSpec, scene_rooms
 
 
 @dataclass(frozen=True)
@@ -36,10 +37,13 @@ def _obstacles(scene: SceneSpec) -> list[Rect]:
 
 
 def camera_position_ok(scene: SceneSpec, x: float, y: float, config: ViewpointConfig,
-                       obstacles: list[Rect] | None = None) -> bool:
-    """Inside the room (clear of the walls) and not inside or against any obstacle."""
+                       obstacles: list[Rect] | None = None, room: RoomRegion | None = None
+                       ) -> bool:
+    """Inside a room (the room `room` when given), clear of its walls, and not inside or
+    against any obstacle."""
     m = config.wall_clearance
-    if not (m <= x <= scene.room.width - m and m <= y <= scene.room.depth - m):
+    rooms = [room] if room is not None else scene_rooms(scene)
+    if not any(r.contains(x, y, margin=m) for r in rooms):
         return False
     probe = Rect(x, y, 0.0, 1e-3, 1e-3)
     obstacles = _obstacles(scene) if obstacles is None else obstacles
@@ -55,12 +59,13 @@ def object_candidates(scene: SceneSpec, obj: ObjectSpec, config: ViewpointConfig
     """Admissible "looking at object" candidates for `obj`, in a random order."""
     target = centroid(obj)
     obstacles = _obstacles(scene)
+    room = room_at(scene_rooms(scene), target[0], target[1])  # views stay in its room
     out = []
     for r in config.radii:
         for a in np.arange(0.0, 360.0, config.angle_step_deg):
             x = target[0] + r * math.cos(math.radians(a))
             y = target[1] + r * math.sin(math.radians(a))
-            if not camera_position_ok(scene, x, y, config, obstacles):
+            if not camera_position_ok(scene, x, y, config, obstacles, room):
                 continue
             z = config.head_height + rng.uniform(-config.height_jitter, config.height_jitter)
             if math.hypot(r, z - target[2]) < 0.2 or abs(z - target[2]) > 0.98 * math.hypot(

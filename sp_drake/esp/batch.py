@@ -78,8 +78,9 @@ def record_lost(episode, *, method_name: str, out, reason: str) -> dict:
     return record
 
 
-# An episode: one core, the Drake diagram with the Stretch's meshes and an SP model.
-EPISODE_COST = TaskCost(cpus=1, memory_mb=2500)
+# An episode: one core, the Drake diagram with the Stretch's meshes and an SP model; a
+# worker is replaced every few episodes, as each keeps some of its diagram's memory.
+EPISODE_COST = TaskCost(cpus=1, memory_mb=2500, max_per_worker=5)
 
 
 def _worker_state(method_name: str, options: dict, config: EspConfig, threads: int) -> dict:

@@ -17,9 +17,10 @@ from sp_drake.typed_yaml import check_finite, expect, load_typed_yaml
 @dataclass
 class ExploreConfig:
     """Frontier exploration: a panoramic turn first, then frontiers until the step budget
-    (SP frames) is spent or none is left; a head-pan sweep at every frontier reached."""
+    (SP frames; the paper's 250 policy steps) is spent or none is left; a head-pan sweep at
+    every frontier reached."""
 
-    max_steps: int = 60
+    max_steps: int = 250
     head_tilt: float = -0.55  # rad while exploring and driving
     sweep_pan: float = 1.2  # rad each side of ahead
     min_frontier_cells: int = 6
@@ -70,7 +71,7 @@ class EspConfig:
     perception_period: float = 0.5  # s between SP frames (one "step")
     control_period: float = 0.1  # s between policy updates
     time_step: float = 0.01  # s, plant (SAP)
-    max_sim_time: float = 150.0  # s, then the episode times out
+    max_sim_time: float = 300.0  # s, then the episode times out (250 frames are 125 s)
     navigation_margin: float = 0.2  # m from the SP region to the robot's footprint
     # m: a region no pose within navigation_margin reaches is tried again from this far
     navigation_far_margin: float = 0.5

@@ -60,6 +60,19 @@ def start_positions(start) -> dict[str, float]:
             ARM_SEGMENTS[-1]: CARRY_POSE["arm"] / len(ARM_SEGMENTS)}
 
 
+def map_grid(scene: SceneSpec, start, config) -> GridSpec:
+    """The map's grid: a square of `config.size` centred on the start, or for a house its
+    bounding box with a margin (the extent is memory, not knowledge: the map starts
+    unexplored; a square round the start would need up to 6x the cells)."""
+    if not scene.is_house:
+        return GridSpec.around(np.asarray(start)[:2], size=config.size,
+                               resolution=config.resolution)
+    margin = scene.room.wall_thickness + 0.5
+    shape = (int(np.ceil((scene.room.depth + 2 * margin) / config.resolution)),
+             int(np.ceil((scene.room.width + 2 * margin) / config.resolution)))
+    return GridSpec(origin=(-margin, -margin), resolution=config.resolution, shape=shape)
+
+
 def build_esp_diagram(scene: SceneSpec, *, category: str, carried: CarriedObjectSpec, start,
                       method, config: EspConfig | None = None, meshcat=None) -> EspDiagram:
     """The eSP diagram for placing `carried` (of `category`) in `scene`, the robot starting
@@ -76,8 +89,7 @@ def build_esp_diagram(scene: SceneSpec, *, category: str, carried: CarriedObject
         method=method, category=category, intrinsics=intrinsics,
         period=config.perception_period,
         self_labels=(ROBOT_LABEL, encode_label(category, 1))))
-    grid = GridSpec.around(np.asarray(start)[:2], size=config.map.size,
-                           resolution=config.map.resolution)
+    grid = map_grid(scene, start, config.map)
     mapping = builder.AddSystem(SPMapping(grid=grid, config=config.map,
                                           period=config.perception_period))
     policy = builder.AddSystem(EspPolicy(plant=station.plant, stretch=station.stretch,

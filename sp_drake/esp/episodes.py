@@ -22,15 +22,19 @@ from sp_drake.files import atomic_write_text
 from sp_drake.perception.surface_oracle import placeable_kinds
 from sp_drake.sim.robot.carried_object import CarriedObjectSpec
 from sp_drake.sim.scene.free_space import free_spots
+from sp_drake.sim.scene.house_sampler import MAX_ROOMS, sample_house
+from sp_drake.sim.scene.house_spec import HOUSE, room_at
 from sp_drake.sim.scene.sampler import ROOM_TYPES, sample_scene
-from sp_drake.sim.scene.scene_spec import SceneSpec, load_scene
+from sp_drake.sim.scene.scene_spec import SceneSpec, load_scene, scene_rooms
 from sp_drake.typed_yaml import expect, load_typed_yaml
 from sp_drake.vocabulary import FLOOR_OBJECTS, OBJECT_CATEGORIES, check_object_category
 
 ESP_CATEGORIES = tuple(c for c in OBJECT_CATEGORIES if c not in FLOOR_OBJECTS)
 SPLITS = ("train", "val", "test")
 START_CLEARANCE = 0.45  # m from furniture and walls, room to turn with the object
-EPISODES_VERSION = 1
+EPISODES_VERSION = 2
+READABLE_EPISODE_VERSIONS = (1, 2)
+HOUSE_ROOMS = (3, 4, 5, 6)  # the house sizes episodes cycle through by default
 
 
 @dataclass
@@ -42,6 +46,9 @@ class Episode:
     category: str = "cushion"
     start: list[float] = field(default_factory=lambda: [1.0, 1.0, 0.0])  # x, y, theta
     scene_file: str = ""  # a scene YAML to use instead of the sampled scene (hand-made rooms)
+    house_rooms: int = 0  # 0: the dataset's one-room scene; else a house of this many rooms
+    start_room: str = ""  # the room the robot starts in (houses)
+    far_start: bool = False  # that room holds no receptacle valid for the category
 
 
 @dataclass
@@ -54,8 +61,8 @@ class EpisodeSet:
 
     def check(self) -> "EpisodeSet":
         """What running an episode relies on, checked when the file is read."""
-        expect(self.version == EPISODES_VERSION, "version", self.version,
-               f"episodes version {EPISODES_VERSION}")
+        expect(self.version in READABLE_EPISODE_VERSIONS, "version", self.version,
+               f"an episodes version this build reads, {READABLE_EPISODE_VERSIONS}")
         expect(self.dataset_seed >= 0, "dataset_seed", self.dataset_seed, ">= 0")
         expect(self.dataset_scenes >= 1, "dataset_scenes", self.dataset_scenes, ">= 1")
         expect(self.split in SPLITS, "split", self.split, f"one of {', '.join(SPLITS)}")
@@ -67,8 +74,12 @@ class EpisodeSet:
                 check_object_category(e.category)
             except CategoryError as err:
                 raise CategoryError(f"episode {e.episode_id}: category: {err}") from None
-            expect(e.room_type in ROOM_TYPES, f"episode {e.episode_id}: room_type",
-                   e.room_type, f"one of {', '.join(ROOM_TYPES)}")
+            expect(e.house_rooms == 0 or 2 <= e.house_rooms <= MAX_ROOMS,
+                   f"episode {e.episode_id}: house_rooms", e.house_rooms,
+                   f"0 (one room) or 2..{MAX_ROOMS}")
+            types = (HOUSE,) if e.house_rooms else ROOM_TYPES
+            expect(e.room_type in types, f"episode {e.episode_id}: room_type",
+                   e.room_type, f"one of {', '.join(types)}")
             expect(e.scene_id >= 0 and e.scene_seed >= 0, f"episode {e.episode_id}: "
                    "scene_id, scene_seed", [e.scene_id, e.scene_seed], ">= 0")
             if len(e.start) != 3 or not all(math.isfinite(v) for v in e.start):
@@ -79,8 +90,12 @@ class EpisodeSet:
 def episode_scene(episode: Episode) -> tuple[SceneSpec, CarriedObjectSpec]:
     """The scene without any instance of the category, and the instance the robot holds."""
     category = check_object_category(episode.category)
-    scene = (load_scene(episode.scene_file) if episode.scene_file
-             else sample_scene(episode.scene_seed, episode.room_type))
+    if episode.scene_file:
+        scene = load_scene(episode.scene_file)
+    elif episode.house_rooms:
+        scene = sample_house(episode.scene_seed, episode.house_rooms)
+    else:
+        scene = sample_scene(episode.scene_seed, episode.room_type)
     instances = [o for o in scene.objects if o.category == category]
     if not instances:
         raise ConfigError(f"episode {episode.episode_id}: scene {episode.scene_id} has no "
@@ -106,9 +121,8 @@ def make_episodes(*, scenes: int, per_scene: int, split: str = "test", seed: int
     if scenes < 1 or per_scene < 1:
         raise ConfigError(f"need at least one scene and one episode per scene, got "
                           f"scenes={scenes}, per_scene={per_scene}")
-    ids = [i for i in range(dataset.scenes) if split_of(dataset, i) == split]
     rng = np.random.default_rng([seed, 11])
-    ids = [int(i) for i in rng.permutation(ids)]
+    ids = _split_ids(dataset, split, rng)
     episodes = []
     for scene_id in ids:
         if len({e.scene_id for e in episodes}) == scenes:
@@ -126,16 +140,95 @@ def make_episodes(*, scenes: int, per_scene: int, split: str = "test", seed: int
             spots = free_spots(without, clearance=START_CLEARANCE)
             if not spots:
                 break
-            x, y = spots[int(rng.integers(len(spots)))]
-            theta = float(rng.uniform(-math.pi, math.pi))
             episodes.append(Episode(
                 episode_id=f"{scene_id:06d}-{k:02d}-{category.replace(' ', '_')}",
                 scene_id=scene_id, scene_seed=seed_i, room_type=room, category=category,
-                start=[round(x, 4), round(y, 4), round(theta, 4)]))
+                start=_start_pose(rng, spots)))
     if len({e.scene_id for e in episodes}) < scenes:
         raise ConfigError(f"the {split!r} split of the dataset's {dataset.scenes} scenes has "
                           f"only {len({e.scene_id for e in episodes})} usable scenes; "
                           f"asked for {scenes}")
+    return EpisodeSet(dataset_seed=dataset.seed, dataset_scenes=dataset.scenes, split=split,
+                      episodes=episodes)
+
+
+def _split_ids(dataset: DatasetConfig, split: str, rng) -> list[int]:
+    """The dataset's scene ids of `split`, in the random order episodes draw them in."""
+    ids = [i for i in range(dataset.scenes) if split_of(dataset, i) == split]
+    return [int(i) for i in rng.permutation(ids)]
+
+
+def _start_pose(rng, spots) -> list[float]:
+    """One of the free `spots` and a random heading: [x, y, theta]."""
+    x, y = spots[int(rng.integers(len(spots)))]
+    theta = float(rng.uniform(-math.pi, math.pi))
+    return [round(x, 4), round(y, 4), round(theta, 4)]
+
+
+def _valid_rooms(scene: SceneSpec, category: str) -> set[str]:
+    """Rooms holding a receptacle valid for `category` (the floor counts for floor objects)."""
+    kinds = set(placeable_kinds(category))
+    rooms = scene_rooms(scene)
+    if "floor" in kinds:
+        return {r.name for r in rooms}
+    return {room_at(rooms, *f.xy).name for f in scene.furniture if f.kind in kinds}
+
+
+def make_house_episodes(*, houses: int, per_house: int, split: str = "test", seed: int = 0,
+                        rooms=HOUSE_ROOMS, dataset: DatasetConfig | None = None,
+                        categories=ESP_CATEGORIES) -> EpisodeSet:
+    """`per_house` episodes in each of `houses` houses built on the scene seeds of the
+    dataset's `split` (house sizes cycled through `rooms`); categories cycled through those
+    feasible in the house, every other one among those some room of the house holds no
+    receptacle for; each start in a room with no valid receptacle where the house has one
+    (else in any room), drawn from its free floor."""
+    dataset = dataset or DatasetConfig()
+    categories = [check_object_category(c) for c in categories]
+    rooms = [int(n) for n in rooms]
+    expect(seed >= 0, "seed", seed, ">= 0 (numpy seeds are non-negative)")
+    expect(bool(rooms) and all(2 <= n <= MAX_ROOMS for n in rooms), "rooms", rooms,
+           f"house sizes in 2..{MAX_ROOMS}")
+    if houses < 1 or per_house < 1:
+        raise ConfigError(f"need at least one house and one episode per house, got "
+                          f"houses={houses}, per_house={per_house}")
+    rng = np.random.default_rng([seed, 13])
+    ids = _split_ids(dataset, split, rng)
+    episodes, used = [], 0
+    for house_id in ids:
+        if used == houses:
+            break
+        n_rooms = rooms[used % len(rooms)]
+        seed_i = scene_seed(dataset, house_id)
+        house = sample_house(seed_i, n_rooms)
+        feasible = feasible_categories(house, categories)
+        far_capable = [c for c in feasible if set(r.name for r in house.rooms)
+                       - _valid_rooms(house, c)]
+        if not far_capable:
+            continue
+        used += 1
+        # Every other episode (the first included) has a category the house can start far
+        # from, so at least half of them start in a room without a valid receptacle.
+        order = [far_capable[k // 2 % len(far_capable)] if k % 2 == 0
+                 else feasible[k // 2 % len(feasible)] for k in range(per_house)]
+        for k, category in enumerate(order):
+            without, _ = episode_scene(Episode(scene_id=house_id, scene_seed=seed_i,
+                                               room_type=HOUSE, category=category,
+                                               house_rooms=n_rooms))
+            valid = _valid_rooms(without, category)
+            far = [r.name for r in without.rooms if r.name not in valid]
+            start_rooms = far or [r.name for r in without.rooms]
+            room = start_rooms[int(rng.integers(len(start_rooms)))]
+            spots = free_spots(without, clearance=START_CLEARANCE, room=room)
+            if not spots:
+                continue
+            episodes.append(Episode(
+                episode_id=f"h{n_rooms}-{house_id:06d}-{k:02d}-{category.replace(' ', '_')}",
+                scene_id=house_id, scene_seed=seed_i, room_type=HOUSE, category=category,
+                start=_start_pose(rng, spots), house_rooms=n_rooms, start_room=room,
+                far_start=bool(far)))
+    if used < houses:
+        raise ConfigError(f"the {split!r} split of the dataset's {dataset.scenes} scenes "
+                          f"gives only {used} usable houses; asked for {houses}")
     return EpisodeSet(dataset_seed=dataset.seed, dataset_scenes=dataset.scenes, split=split,
                       episodes=episodes)
 

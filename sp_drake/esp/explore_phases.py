@@ -8,12 +8,15 @@ import numpy as np
 
 from sp_drake.perception.semantic_map import SemanticMap
 from sp_drake.planning.base_controller import DiffDriveFollower
-from sp_drake.planning.base_planner import goal_poses, inflate, plan_path
+from sp_drake.planning.base_planner import START_SNAP_DISTANCE, goal_poses, inflate, plan_path
 from sp_drake.planning.frontiers import (choose_frontier, frontier_clusters, frontier_mask,
                                          goal_near_frontier)
 from sp_drake.esp.policy_memory import start_follower
 
-BLOCK_CHECK_SKIP = 0.2  # m around the robot that a blocked-path check ignores
+# m around the robot that a blocked-path check ignores: the robot may stand this deep in
+# the inflated fringe of an obstacle (the planner starts from the nearest valid cell)
+BLOCK_CHECK_SKIP = START_SNAP_DISTANCE + 0.05
+FAILED_FRONTIER_RADIUS = 0.5  # m: frontiers this close to one that failed are skipped
 
 
 class ExploreAndNavigate:
@@ -44,8 +47,13 @@ class ExploreAndNavigate:
             if goal is None:
                 return self._enter(m, obs, "select_goal", "no frontier left")
             return
+        if m.follower is not None and self._path_blocked(m, obs):
+            m.follower = None  # the map grew across the path: choose again
+            m.events.append((round(obs.t, 2), "replan", "frontier path blocked"))
+            return
         if self._follow(m, obs) and m.follower is None:
             m.sweep = [budget.sweep_pan, -budget.sweep_pan, 0.0]
+            m.frontier_fails = 0
             self._enter(m, obs, "sweep")
 
     def _phase_sweep(self, m, obs) -> None:
@@ -63,20 +71,23 @@ class ExploreAndNavigate:
         valid = self._valid(semantic_map)
         clusters = frontier_clusters(frontier_mask(semantic_map.explored(), semantic_map.free()),
                                      grid, min_size=self.config.explore.min_frontier_cells)
+        # A frontier that could not be reached is not tried again from elsewhere.
+        clusters = [c for c in clusters if not any(
+            np.hypot(*(c.centroid_xy - xy)) < FAILED_FRONTIER_RADIUS for xy in m.failed_frontiers)]
         while clusters and m.frontier_fails < self.config.explore.max_frontier_tries:
             frontier = choose_frontier(clusters, obs.base[:2], grid=grid)
             if frontier is None:
                 return None
             clusters = [c for c in clusters if c is not frontier]
             goal_xy = goal_near_frontier(frontier, valid, grid, obs.base[:2])
-            if goal_xy is None:
-                m.frontier_fails += 1
-                continue
-            heading = math.atan2(frontier.centroid_xy[1] - goal_xy[1],
-                                 frontier.centroid_xy[0] - goal_xy[0])
-            if self._plan_to(m, obs, valid, np.array([[*goal_xy, heading]])):
-                return goal_xy
+            if goal_xy is not None:
+                heading = math.atan2(frontier.centroid_xy[1] - goal_xy[1],
+                                     frontier.centroid_xy[0] - goal_xy[0])
+                if self._plan_to(m, obs, valid, np.array([[*goal_xy, heading]])):
+                    m.frontiers.append(tuple(map(float, frontier.centroid_xy)))
+                    return goal_xy
             m.frontier_fails += 1
+            m.failed_frontiers.append(tuple(map(float, frontier.centroid_xy)))
         return None
 
     def _phase_select_goal(self, m, obs) -> None:
@@ -113,7 +124,8 @@ class ExploreAndNavigate:
                     return self._enter(m, obs, "navigate", "" if reach == near
                                        else f"from up to {reach:.2f} m")
                 m.events.append((round(obs.t, 2), "goal_unreachable",
-                                 f"{int(region.sum())} cells within {reach:.2f} m"))
+                                 f"{int(region.sum())} cells within {reach:.2f} m: "
+                                 + ("no pose" if not len(goals) else m.last_plan_failure)))
         self._fail(m, obs, "navigation", "no_path: no SP instance can be reached")
 
     def _phase_navigate(self, m, obs) -> None:
@@ -134,14 +146,24 @@ class ExploreAndNavigate:
             self._enter(m, obs, "place_find")
 
     def _valid(self, semantic_map: SemanticMap) -> np.ndarray:
-        """Cells the base centre may occupy: not within the robot radius of an obstacle."""
-        return ~inflate(semantic_map.occupied(), semantic_map.grid,
-                        self.config.planner.robot_radius)
+        """Cells the base centre may occupy: not within the robot radius of an obstacle.
+        Memoised on the map's state: the map changes at each SP frame, the blocked-path
+        check asks at every control update (the inflation was ~8% of an episode)."""
+        key = (semantic_map.last_frame, semantic_map.grid.shape,
+               tuple(semantic_map.grid.origin), int(semantic_map.obstacle_hits.sum()))
+        cached = getattr(self, "_valid_memo", None)
+        if cached is None or cached[0] != key:
+            valid = ~inflate(semantic_map.occupied(), semantic_map.grid,
+                             self.config.planner.robot_radius)
+            valid.flags.writeable = False
+            self._valid_memo = cached = (key, valid)
+        return cached[1]
 
     def _plan_to(self, m, obs, valid, goals) -> bool:
         result = plan_path(valid, obs.map.grid, obs.base, goals, self.config.planner)
         m.planning_s += result.planning_time
         if result.path is None:
+            m.last_plan_failure = result.reason
             return False
         m.plans.append(result.path)
         m.goal_pose = result.path[-1]

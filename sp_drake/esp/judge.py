@@ -5,8 +5,9 @@ evaluation table) — directly, or through a scene object standing on one — an
 the floor; a floor object (trash can) must instead stand upright on the floor.
 A failed episode gets one of the paper's modes, checked in this order:
 ``wrong_sp`` (what the policy went to or placed on is not a valid receptacle, or the SP
-method gave nothing), then the mode the policy reported (``navigation``, ``place``,
-``perception``), ``timeout`` (the time budget ran out), else ``place`` (the object was
+method gave nothing for what it saw; an SP map still empty when no valid receptacle ever
+came into view is ``navigation``: exploring did not find one), then the mode the policy
+reported (``navigation``, ``place``, ``perception``), ``timeout`` (the time budget ran out), else ``place`` (the object was
 let go over a valid surface but did not end on it).
 """
 
@@ -44,14 +45,22 @@ def carried_object_contacts(station, context) -> list[str]:
     plant, carried = station.plant, station.carried
     results = plant.get_contact_results_output_port().Eval(plant.GetMyContextFromRoot(context))
     inspector = station.scene_graph.model_inspector()
+    owners = station.scene.owners  # anchored furniture and objects, by geometry
     names = {body.index(): name for name, body in station.scene.bodies.items()}
+    carried_index = carried.body.index()
     touched = set()
 
-    def add(body_a, body_b, height: float) -> None:
-        if carried.body.index() not in (body_a, body_b):
+    def body_of(geometry_id):
+        return plant.GetBodyFromFrameId(inspector.GetFrameId(geometry_id)).index()
+
+    def add(id_a, id_b, height: float) -> None:
+        body_a, body_b = body_of(id_a), body_of(id_b)
+        if carried_index not in (body_a, body_b):
             return
-        index = body_b if body_a == carried.body.index() else body_a
-        if index in names:
+        other, index = (id_b, body_b) if body_a == carried_index else (id_a, body_a)
+        if other in owners:
+            touched.add(owners[other])
+        elif index in names:
             touched.add(names[index])
         elif index == plant.world_body().index():
             touched.add("floor" if height < FLOOR_CONTACT_HEIGHT else "wall")
@@ -60,12 +69,11 @@ def carried_object_contacts(station, context) -> list[str]:
 
     for i in range(results.num_hydroelastic_contacts()):
         surface = results.hydroelastic_contact_info(i).contact_surface()
-        add(plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_M())).index(),
-            plant.GetBodyFromFrameId(inspector.GetFrameId(surface.id_N())).index(),
-            float(surface.centroid()[2]))
+        add(surface.id_M(), surface.id_N(), float(surface.centroid()[2]))
     for i in range(results.num_point_pair_contacts()):
         info = results.point_pair_contact_info(i)
-        add(info.bodyA_index(), info.bodyB_index(), float(info.contact_point()[2]))
+        pair = info.point_pair()
+        add(pair.id_A, pair.id_B, float(info.contact_point()[2]))
     return sorted(touched)
 
 
@@ -135,13 +143,15 @@ def region_kinds(scene: SceneSpec, points_xy: np.ndarray) -> set[str]:
 
 
 def classify(category: str, scene: SceneSpec, *, success: bool, policy_failure: str,
-             timed_out: bool, place_point=None, goal_points_xy=None) -> str:
-    """"" for a success, else the failure mode (see the module docstring)."""
+             timed_out: bool, place_point=None, goal_points_xy=None,
+             receptacle_seen: bool = True) -> str:
+    """"" for a success, else the failure mode (see the module docstring);
+    `receptacle_seen`: whether a valid receptacle was ever in the camera's view."""
     if success:
         return ""
     kinds = set(placeable_kinds(category))
     if policy_failure == "wrong_sp":
-        return "wrong_sp"
+        return "wrong_sp" if receptacle_seen else "navigation"
     if place_point is not None and surface_at(scene, place_point) not in kinds:
         return "wrong_sp"
     if (place_point is None and goal_points_xy is not None and len(goal_points_xy)

@@ -1,7 +1,8 @@
 """What the eSP policy remembers and what it observes each update, shared by its phases."""
 
+import copy
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -15,6 +16,10 @@ ARM_JOINTS = ("joint_lift", "arm", "joint_wrist_yaw", "joint_wrist_pitch")
 # inside the robot's footprint.
 CARRY_POSE = {"joint_lift": 0.85, "arm": 0.0, **GRIPPER_LEVEL, "joint_wrist_yaw": math.pi}
 GRIPPER_CLOSED, GRIPPER_OPEN = 0.0, 0.5
+# Lists only ever appended to, of items never changed: a copy of the memory copies the
+# lists but shares their items (Drake copies the state at every update; deep copies of a
+# long episode's trace grew with its square).
+APPEND_ONLY = ("trace", "plans", "events", "frontiers", "failed_frontiers")
 # Folded over the base (wrist yaw beyond ~2 rad), the gripper hits the head above this lift
 # (measured with the plant's collision geometry); pointing ahead or out it clears at 1.1 m.
 FOLDED_LIFT_MAX = 1.0
@@ -45,8 +50,11 @@ class PolicyMemory:
     headings: list = field(default_factory=list)  # remaining base headings of a panorama
     frame_mark: int = -1  # frame index a phase waits past
     frames_seen: int = 0
-    frontier_fails: int = 0
+    frontier_fails: int = 0  # failed tries since a frontier was last reached
+    frontiers: list = field(default_factory=list)  # (x, y) of each frontier driven to
+    failed_frontiers: list = field(default_factory=list)  # (x, y) of those not reachable
     replans: int = 0
+    last_plan_failure: str = ""  # the planner's reason, the last time it found no path
     turns: int = 0
     goal_region: np.ndarray | None = None  # map cells of the chosen SP instance
     goal_threshold: float = 0.5  # the SP probability the goal region's voxels are over
@@ -66,6 +74,14 @@ class PolicyMemory:
     planning_s: float = 0.0  # wall time planning paths
     control_s: float = 0.0  # wall time of the policy's updates
     events: list = field(default_factory=list)
+
+    def __deepcopy__(self, memo) -> "PolicyMemory":
+        clone = copy.copy(self)
+        for f in fields(self):
+            value = getattr(self, f.name)
+            setattr(clone, f.name, list(value) if f.name in APPEND_ONLY
+                    else copy.deepcopy(value, memo))
+        return clone
 
 
 @dataclass

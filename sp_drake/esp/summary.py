@@ -1,6 +1,8 @@
-"""The tables of an eSP run: success per method and per category, the failure-mode
-breakdown (as the paper reports it: a share of the failed episodes), and time per episode.
-Read from the per-episode JSON files, so a partial or resumed run summarises what it has.
+"""The tables of an eSP run: success and SPL per method, per category and per number of
+rooms, the failure-mode breakdown (as the paper reports it: a share of the failed
+episodes), path length, steps, time to first sight of a valid receptacle, coverage, and time
+per episode. Read from the per-episode JSON files, so a partial or resumed run summarises
+what it has (records written before a figure existed lack it and are left out of it).
 """
 
 import json
@@ -30,6 +32,21 @@ def _median(values) -> float | None:
     return round(statistics.median(values), 3) if values else None
 
 
+def _mean(values) -> float | None:
+    values = [v for v in values if v is not None]
+    return round(statistics.fmean(values), 4) if values else None
+
+
+def _per_rooms(rs: list[dict]) -> dict:
+    groups = defaultdict(list)
+    for r in rs:
+        groups[r.get("house_rooms", 0) or 1].append(r)
+    return {str(n): {"episodes": len(g), "success_rate": sum(r["success"] for r in g) / len(g),
+                     "spl": _mean(r.get("spl") for r in g),
+                     "median_wall_s": _median(r["wall_time"] for r in g)}
+            for n, g in sorted(groups.items())}
+
+
 def summarize(records: list[dict]) -> dict:
     by_method = defaultdict(list)
     for r in records:
@@ -57,6 +74,14 @@ def summarize(records: list[dict]) -> dict:
             "median_path_m": _median(r["path_length"] for r in rs),
             "median_coverage": _median(r["coverage_m2"] / r["room_area_m2"] for r in rs
                                        if r.get("room_area_m2")),
+            "spl": _mean(r.get("spl") for r in rs),
+            "median_shortest_path_m": _median(r.get("shortest_path") for r in rs),
+            "far_start_share": _mean(float(r["far_start"]) for r in rs if "far_start" in r),
+            "seen_share": _mean(float(r["first_sight_step"] >= 0) for r in rs
+                                if "first_sight_step" in r),
+            "median_first_sight_step": _median(r.get("first_sight_step") for r in rs
+                                               if r.get("first_sight_step", -1) >= 0),
+            "per_rooms": _per_rooms(rs),
             "wall_s_per_component": {k: _median(r["timings"].get(k) for r in rs)
                                      for k in ("render", "sp", "mapping", "planning",
                                                "control", "total")},
@@ -66,13 +91,33 @@ def summarize(records: list[dict]) -> dict:
 
 def markdown(summary: dict) -> str:
     methods = summary["methods"]
-    lines = ["| method | episodes | scenes | success | median wall s / episode | median sim s | "
-             "median steps | median coverage |", "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| method | episodes | scenes | success | SPL | median path m (shortest) | "
+             "median steps | first sight step | median coverage | median wall s / episode | "
+             "median sim s |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+
+    def figure(value, fmt="{}"):
+        return "-" if value is None else fmt.format(value)
+
     for name, m in methods.items():
         coverage = f"{100 * m['median_coverage']:.0f}%" if m["median_coverage"] else "-"
         lines.append(f"| {name} | {m['episodes']} | {m['scenes']} | {100 * m['success_rate']:.1f}% "
-                     f"| {m['median_wall_s']} | {m['median_sim_s']} | {m['median_steps']} "
-                     f"| {coverage} |")
+                     f"| {figure(m.get('spl'), '{:.3f}')} | {m['median_path_m']} "
+                     f"({figure(m.get('median_shortest_path_m'))}) | {m['median_steps']} "
+                     f"| {figure(m.get('median_first_sight_step'))} | {coverage} "
+                     f"| {m['median_wall_s']} | {m['median_sim_s']} |")
+    rooms = sorted({n for m in methods.values() for n in m.get("per_rooms", {})}, key=int)
+    if len(rooms) > 1:
+        lines += ["", "Success (SPL) per number of rooms:", "",
+                  "| method | " + " | ".join(f"{n} room{'s' * (n != '1')}" for n in rooms) + " |",
+                  "|---|" + "---:|" * len(rooms)]
+        for name, m in methods.items():
+            cells = []
+            for n in rooms:
+                g = m.get("per_rooms", {}).get(n)
+                cells.append("-" if g is None else
+                             f"{100 * g['success_rate']:.0f}% ({figure(g['spl'], '{:.2f}')}; "
+                             f"{g['episodes']})")
+            lines.append(f"| {name} | " + " | ".join(cells) + " |")
     modes = sorted({mode for m in methods.values() for mode in m["failures"]},
                    key=lambda x: (x not in FAILURE_MODES, FAILURE_MODES.index(x)
                                   if x in FAILURE_MODES else 0, x))

@@ -35,6 +35,9 @@ class SPFrame:
     X_WC: RigidTransform = field(default_factory=RigidTransform)
     intrinsics: Intrinsics | None = None
     error: str = ""
+    # The simulator's label image: for the episode's ground-truth figures (what came into
+    # view when), never for the policy, which sees what a robot would.
+    labels: np.ndarray | None = None
     render_s: float = 0.0  # wall time spent rendering this frame
     predict_s: float = 0.0  # wall time of the SP method
 
@@ -87,7 +90,7 @@ class SPPerception(LeafSystem):
         rendered = time.perf_counter()
         frame = SPFrame(index=previous.index + 1, time=context.get_time(), rgb=rgb,
                         depth=depth, X_WC=X_WC, intrinsics=self.intrinsics, error=error,
-                        render_s=rendered - start)
+                        labels=labels, render_s=rendered - start)
         if not error:
             try:
                 frame.prob = np.asarray(self.method.predict(

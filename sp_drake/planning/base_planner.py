@@ -14,7 +14,9 @@ from scipy import ndimage
 from sp_drake.errors import ConfigError
 from sp_drake.perception.grid import GridSpec
 
-START_SNAP_DISTANCE = 0.15  # metres: how far an invalid start may be moved to free space
+# metres: how far an invalid start may be moved to free space (a base that stopped against
+# a doorway's jamb stands this deep in the inflated fringe)
+START_SNAP_DISTANCE = 0.3
 PLANNERS = ("rrtconnect", "prm")
 
 

@@ -7,6 +7,7 @@ import signal
 import subprocess
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -20,6 +21,8 @@ from sp_drake.data.format import (FORMAT_VERSION, part_path, read_info, read_man
 from sp_drake.data.generate import count_table, generate_dataset
 from sp_drake.data.validate import validate_dataset
 from sp_drake.errors import DatasetError, SceneError
+from sp_drake.sim.scene.house_sampler import sample_house
+from sp_drake.sim.scene.house_spec import room_at
 from sp_drake.sim.scene.sampler import sample_scene
 from sp_drake.sim.scene.scene_spec import scene_to_yaml
 from tests.conftest import tiny_config
@@ -250,3 +253,20 @@ def test_dataset_config_file_and_flags(tmp_path):
     (tmp_path / "bad.yaml").write_text("views: {views_per_category: {unicorn: 2}}\n")
     assert main(["data", "generate", "--config", str(tmp_path / "bad.yaml"),
                  "--out", str(tmp_path / "e"), "--quiet"]) == 2
+
+
+def test_a_house_dataset_takes_each_view_inside_one_room(tmp_path):
+    config = replace(tiny_config(scenes=1), house_rooms=3,
+                     splits={"train": 1.0, "val": 0.0, "test": 0.0})
+    records = generate_dataset(tmp_path / "houses", config, workers=1, progress=False)
+    assert records and validate_dataset(tmp_path / "houses") == []
+    house = sample_house(scene_samples.scene_seed(config, 0), 3)
+    assert {r["room_type"] for r in records} == {"house"}
+    objects = {o.name: o for o in house.objects}
+    for r in records:
+        x, y = np.asarray(r["X_WC"])[:2, 3]
+        room = room_at(house.rooms, x, y)
+        assert room is not None  # never in a wall or a doorway
+        if r["view_kind"] == "object":
+            looked_at = objects[r["looked_at"]]
+            assert room_at(house.rooms, *looked_at.xyz[:2]).name == room.name

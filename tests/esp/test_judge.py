@@ -60,6 +60,9 @@ def test_failure_modes_in_order(living_room):
     kwargs = dict(success=False, policy_failure="", timed_out=False)
     assert classify("cushion", living_room, **{**kwargs, "success": True}) == ""
     assert classify("cushion", living_room, **{**kwargs, "policy_failure": "wrong_sp"}) == "wrong_sp"
+    # Nothing to go to because no valid receptacle ever came into view: exploring failed.
+    assert classify("cushion", living_room, **{**kwargs, "policy_failure": "wrong_sp"},
+                    receptacle_seen=False) == "navigation"
     # Placing a toaster on the couch is a wrong SP whatever happened next.
     assert classify("toaster", living_room, **{**kwargs, "policy_failure": "place"},
                     place_point=on_couch) == "wrong_sp"

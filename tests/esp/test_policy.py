@@ -83,3 +83,17 @@ def test_esp_config_refuses_a_far_margin_under_the_near_one_and_a_bad_pull_in():
         config.check()
     config.place.pull_in = []  # never pull in
     config.check()
+
+
+def test_the_drivable_cells_are_recomputed_only_when_the_map_changes(station):
+    policy = EspPolicy(plant=station.plant, stretch=station.stretch, category="vase",
+                       hang=station.carried.hang, object_height=0.25, object_radius=0.06,
+                       config=EspConfig())
+    semantic_map = SemanticMap.centred(START[:2], EspConfig().map)
+    first = policy._valid(semantic_map)
+    assert first.all() and policy._valid(semantic_map) is first  # asked again: the memo
+    i, j = semantic_map.grid.cells(np.array([START[:2]]))[0]
+    semantic_map.obstacle_hits[i, j] += 5
+    semantic_map.last_frame += 1
+    blocked = policy._valid(semantic_map)
+    assert blocked is not first and not blocked[i, j] and blocked.sum() < first.sum()

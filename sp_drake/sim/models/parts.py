@@ -224,7 +224,8 @@ def illustration_instance(shape, pose: RigidTransform, name: str, rgba) -> Geome
     return instance
 
 
-def textured_instance(part: Part, name: str, label: int, seed: int) -> GeometryInstance:
+def textured_instance(part: Part, name: str, label: int, seed: int,
+                      X_BM: RigidTransform | None = None) -> GeometryInstance:
     """The perception-only twin of a textured part: a mesh with texture coordinates in
     metres and its material's texture, the base colour baked in (the renderer multiplies
     the texture by the diffuse colour, so that stays white). Same `label` as flat."""
@@ -232,7 +233,8 @@ def textured_instance(part: Part, name: str, label: int, seed: int) -> GeometryI
         raise SceneError(f"{name}: unknown material {part.material!r}; expected one of "
                          f"{sorted(MATERIAL_TILE_M)}")
     mesh = uv_mesh_path(part.shape, part.size, MATERIAL_TILE_M[part.material])
-    instance = GeometryInstance(part.pose(), Mesh(str(mesh)), name)
+    pose = part.pose() if X_BM is None else X_BM @ part.pose()
+    instance = GeometryInstance(pose, Mesh(str(mesh)), name)
     perception = PerceptionProperties()
     perception.AddProperty("phong", "diffuse", Rgba(1.0, 1.0, 1.0, part.rgba[3]))
     perception.AddProperty("phong", "diffuse_map",
@@ -244,16 +246,18 @@ def textured_instance(part: Part, name: str, label: int, seed: int) -> GeometryI
 
 def add_parts(plant, body, parts: list[Part], *, label: int, name: str,
               friction: float = 0.6, hydroelastic_modulus: float = 1e7,
-              texture_seed: int = 0) -> None:
-    """Register every part of a model on `body`: illustration + perception (render label
-    `label`), and proximity (friction + compliant hydroelastic) for the parts with
-    `collision`. A part whose material is not flat is illustrated as its flat primitive
-    and perceived as a textured mesh (`textured_instance`, pattern drawn from
-    `texture_seed`), so Meshcat stays light and the camera sees the material."""
+              texture_seed: int = 0, X_BM: RigidTransform | None = None) -> list:
+    """Register every part of a model on `body` (its frame at `X_BM` in the body's; the
+    world body makes it anchored): illustration + perception (render label `label`), and
+    proximity (friction + compliant hydroelastic) for the parts with `collision`. A part
+    whose material is not flat is illustrated as its flat primitive and perceived as a
+    textured mesh (`textured_instance`, pattern drawn from `texture_seed`), so Meshcat
+    stays light and the camera sees the material. Returns the collision geometry ids."""
     friction_model = CoulombFriction(friction, friction)
+    collision_ids = []
     for i, part in enumerate(parts):
         shape = part.drake_shape()
-        pose = part.pose()
+        pose = part.pose() if X_BM is None else X_BM @ part.pose()
         part_name = f"{name}/part{i}"
         if part.material == FLAT:
             plant.RegisterVisualGeometry(
@@ -262,13 +266,15 @@ def add_parts(plant, body, parts: list[Part], *, label: int, name: str,
             plant.RegisterVisualGeometry(
                 body, illustration_instance(shape, pose, part_name + "/visual", part.rgba))
             plant.RegisterVisualGeometry(
-                body, textured_instance(part, part_name + "/texture", label, texture_seed))
+                body, textured_instance(part, part_name + "/texture", label, texture_seed, X_BM))
         if part.collision:
             props = ProximityProperties()
             AddContactMaterial(friction=friction_model, properties=props)
             AddCompliantHydroelasticProperties(part.resolution_hint(), hydroelastic_modulus,
                                                props)
-            plant.RegisterCollisionGeometry(body, pose, shape, part_name + "/collision", props)
+            collision_ids.append(plant.RegisterCollisionGeometry(
+                body, pose, shape, part_name + "/collision", props))
+    return collision_ids
 
 
 def add_model_body(plant, model: Model, *, name: str, label: int, model_instance=None,

@@ -24,6 +24,7 @@ FLOOR_FINISHES: dict[str, tuple[str, ...]] = {
     "bedroom": ("wood", "carpet", "carpet"),
     "kitchen": ("tiles", "tiles", "wood"),
     "office": ("wood", "carpet"),
+    "hall": ("wood", "tiles"),
 }
 LACQUER_LEVEL = 0.8  # a main colour with every channel above this is painted, not bare wood
 # Painted walls: off-whites, greiges, soft colours.

@@ -77,4 +77,14 @@ ROOM_LAYOUTS: dict[str, RoomLayout] = {
                  "alarm clock": (0, 1), "table lamp": (0, 1), "cushion": (0, 1),
                  "trash can": (1, 1)},
     ),
+    # A corridor of a house: its width is the house's, its depth what the Stretch needs to
+    # pass furniture along one wall; only shallow pieces, each other room opens onto it.
+    "hall": RoomLayout(
+        width=(4.0, 12.0), depth=(1.5, 1.8),
+        furniture=(
+            FurnitureSlot("shelves", (0, 1)),
+            FurnitureSlot("chest of drawers", (0, 1)),
+        ),
+        objects={"vase": (0, 1), "potted plant": (0, 1), "book": (0, 2)},
+    ),
 }

@@ -67,7 +67,7 @@ class _Layout:
     """One attempt at a scene: the room, the pieces placed so far and their models."""
 
     def __init__(self, rng, look, room_type: str, room: RoomSpec | None = None,
-                 furniture: list[FurnitureSpec] = ()):
+                 furniture: list[FurnitureSpec] = (), keep_out: tuple[Rect, ...] = ()):
         self.rng = rng
         self.look = look  # appearance draws, apart from the layout's
         self.room_type = room_type
@@ -81,10 +81,14 @@ class _Layout:
         self.taken: dict[tuple[str, str, str], set[int]] = {}  # (furniture, surface, cat)
         self.floor_rects: list[Rect] = []
         self.surface_rects: dict[tuple[str, str], list[Rect]] = {}
+        self.keep_out = tuple(keep_out)  # floor left free, e.g. in front of a door
+
 
     # ---- furniture ----
     def fits(self, rect: Rect, *, ignore: str = "") -> bool:
         if not inside(rect, 0, 0, self.room.width, self.room.depth):
+            return False
+        if any(overlaps(rect, zone) for zone in self.keep_out):
             return False
         return not any(overlaps(rect, _footprint(f), FURNITURE_GAP)
                        for f in self.furniture if f.name != ignore)
@@ -284,7 +288,7 @@ def sample_scene(seed: int, room_type: str | None = None) -> SceneSpec:
     look = np.random.default_rng(np.random.SeedSequence([seed, LOOK_STREAM]))
     if room_type is None:
         room_type = ROOM_TYPES[int(rng.integers(len(ROOM_TYPES)))]
-    if room_type not in ROOM_LAYOUTS:
+    if room_type not in ROOM_TYPES:
         raise SceneError(f"unknown room type {room_type!r}; expected one of {ROOM_TYPES}")
     for attempt in range(MAX_ATTEMPTS):
         try:
@@ -296,19 +300,41 @@ def sample_scene(seed: int, room_type: str | None = None) -> SceneSpec:
 
 
 def _attempt(rng, look, room_type: str, seed: int) -> SceneSpec:
-    layout = ROOM_LAYOUTS[room_type]
-    scene = _Layout(rng, look, room_type)
-    for slot in layout.furniture:
-        _add_slot(scene, slot)
-    counts = {c: int(rng.integers(lo, hi + 1)) for c, (lo, hi) in layout.objects.items()}
-    _add_objects(scene, counts)
-    if not scene.objects:
-        raise _Retry("no object could be placed")
+    scene = _furnish(rng, look, room_type)
     lights = np.random.default_rng(np.random.SeedSequence([seed, LIGHT_STREAM]))
     spec = SceneSpec(seed=int(seed), room_type=room_type, room=scene.room,
                      furniture=scene.furniture, objects=scene.objects,
                      lighting=sample_lighting(lights, scene.room, scene.furniture))
     return validate_scene(spec)
+
+
+def _furnish(rng, look, room_type: str, room: RoomSpec | None = None,
+             keep_out: tuple[Rect, ...] = ()) -> _Layout:
+    """One attempt at the room's furniture and objects (raises _Retry)."""
+    layout = ROOM_LAYOUTS[room_type]
+    scene = _Layout(rng, look, room_type, room, keep_out=keep_out)
+    for slot in layout.furniture:
+        _add_slot(scene, slot)
+    counts = {c: int(rng.integers(lo, hi + 1)) for c, (lo, hi) in layout.objects.items()}
+    _add_objects(scene, counts)
+    if not scene.objects and any(lo > 0 for lo, _ in layout.objects.values()):
+        raise _Retry("no object could be placed")
+    return scene
+
+
+def furnish_room(rng, look, room_type: str, room: RoomSpec,
+                 keep_out: tuple[Rect, ...] = ()) -> tuple[list[FurnitureSpec], list[ObjectSpec]]:
+    """Furniture and objects for a room of `room`'s size in its own frame (floor from
+    (0, 0)), by the same tables and conventions as `sample_scene`, leaving the `keep_out`
+    rectangles of floor free; a house furnishes each of its rooms this way."""
+    for attempt in range(MAX_ATTEMPTS):
+        try:
+            scene = _furnish(rng, look, room_type, room, keep_out)
+            return scene.furniture, scene.objects
+        except _Retry as e:
+            logger.debug("%s attempt %d: %s", room_type, attempt, e)
+    raise SceneError(f"could not furnish a {room.width:.2f} x {room.depth:.2f} m {room_type} "
+                     f"in {MAX_ATTEMPTS} attempts")
 
 
 def _add_objects(scene: _Layout, counts: dict[str, int]) -> None:

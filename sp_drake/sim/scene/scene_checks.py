@@ -10,8 +10,9 @@ import math
 
 from sp_drake.errors import SceneError
 from sp_drake.sim.scene.footprints import Rect, inside, overlaps
+from sp_drake.sim.scene.house_grid import check_house_connected
 from sp_drake.sim.scene.spec_models import receptacle_model
-from sp_drake.sim.scene.scene_spec import FLOOR, SceneSpec
+from sp_drake.sim.scene.scene_spec import FLOOR, SceneSpec, scene_rooms
 
 HEIGHT_TOLERANCE = 0.01  # m an object may float above / sink into its surface
 EDGE_TOLERANCE = 0.02  # m an object's footprint may overhang its surface
@@ -29,14 +30,14 @@ def _local(f, xyz) -> tuple[float, float]:
 
 def check_scene_geometry(scene: SceneSpec) -> SceneSpec:
     """Raise SceneError naming the first piece that cannot stand where the scene puts it."""
-    room = scene.room
     furniture = scene.furniture_by_name()
+    rooms = scene_rooms(scene)
     rects = {}
     for f in scene.furniture:
         r = _rect(f.xy, f.yaw, f.size)
-        if not inside(r, 0, 0, room.width, room.depth):
-            raise SceneError(f"furniture {f.name!r} sticks out of the "
-                             f"{room.width} x {room.depth} m room")
+        if not any(inside(r, *room.bounds) for room in rooms):
+            raise SceneError(f"furniture {f.name!r} sticks out of "
+                             + _rooms_text(scene, rooms))
         for other, ro in rects.items():
             if overlaps(r, ro):
                 raise SceneError(f"furniture {f.name!r} overlaps {other!r}")
@@ -47,8 +48,8 @@ def check_scene_geometry(scene: SceneSpec) -> SceneSpec:
             r = _rect(o.xyz, o.yaw, o.size)
             if abs(o.xyz[2]) > HEIGHT_TOLERANCE:
                 raise SceneError(f"object {o.name!r} is on the floor but at z = {o.xyz[2]}")
-            if not inside(r, 0, 0, room.width, room.depth):
-                raise SceneError(f"object {o.name!r} sticks out of the room")
+            if not any(inside(r, *room.bounds) for room in rooms):
+                raise SceneError(f"object {o.name!r} sticks out of " + _rooms_text(scene, rooms))
             hit = next((n for n, rf in rects.items() if overlaps(r, rf)), None)
             if hit:
                 raise SceneError(f"object {o.name!r} on the floor stands inside {hit!r}")
@@ -76,4 +77,12 @@ def check_scene_geometry(scene: SceneSpec) -> SceneSpec:
             if overlaps(r, ro):
                 raise SceneError(f"object {o.name!r} overlaps {other!r}")
         placed.setdefault(key, []).append((o.name, r))
+    if scene.is_house:
+        check_house_connected(scene)
     return scene
+
+
+def _rooms_text(scene: SceneSpec, rooms) -> str:
+    if not scene.is_house:
+        return f"the {scene.room.width} x {scene.room.depth} m room"
+    return "every room of the house (it must stand inside one room's bounds)"

@@ -5,7 +5,8 @@ World frame: the room's floor spans [0, width] x [0, depth] at z = 0, z up.
 Appearance is data too: every surface names its material (`materials.MATERIALS`) and a
 texture seed, furniture and objects a shape `variant`, and `lighting` the room's lights.
 Version 1 files (flat colours, one shape per kind, sun + headlight) still load: the fields
-they lack take defaults that give the old look.
+they lack take defaults that give the old look. Version 3 adds houses (`house_spec`): rooms
+and walls with doors; a scene without rooms is a house of one room.
 Furniture stands on the floor at (x, y) with a yaw; its model's front faces local -y.
 An object's `xyz` is the world position of its model origin (the centre of its bottom).
 """
@@ -22,13 +23,15 @@ from sp_drake.files import atomic_write_text
 from sp_drake.sim.models.furniture import RECEPTACLE_VARIANTS
 from sp_drake.sim.models.materials import FLAT, MATERIALS
 from sp_drake.sim.models.objects import OBJECT_VARIANTS
+from sp_drake.sim.scene.house_spec import HALL, HOUSE, RoomRegion, WallSpec, validate_house
 from sp_drake.sim.scene.lighting import LightingSpec, validate_lighting
 from sp_drake.typed_yaml import SCHEMA_ERRORS
 from sp_drake.vocabulary import OBJECT_CATEGORIES, RECEPTACLE_CATEGORIES, canonical_receptacle
 
-SCENE_FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)
+SCENE_FORMAT_VERSION = 3
+READABLE_VERSIONS = (1, 2, 3)
 ROOM_TYPES = ("living_room", "bedroom", "kitchen", "office")
+HOUSE_ROOM_TYPES = ROOM_TYPES + (HALL,)  # the rooms a house is made of
 FLOOR = "floor"
 
 
@@ -86,9 +89,25 @@ class SceneSpec:
     furniture: list[FurnitureSpec] = field(default_factory=list)
     objects: list[ObjectSpec] = field(default_factory=list)
     lighting: LightingSpec = field(default_factory=LightingSpec)
+    rooms: list[RoomRegion] = field(default_factory=list)  # empty: one room, `room` itself
+    walls: list[WallSpec] = field(default_factory=list)  # with rooms: every wall that stands
 
     def furniture_by_name(self) -> dict[str, FurnitureSpec]:
         return {f.name: f for f in self.furniture}
+
+    @property
+    def is_house(self) -> bool:
+        return bool(self.rooms)
+
+
+def scene_rooms(spec: SceneSpec) -> list[RoomRegion]:
+    """The rooms of a scene: its own, or the one room a plain scene is."""
+    if spec.rooms:
+        return list(spec.rooms)
+    room = spec.room
+    return [RoomRegion(name=spec.room_type, room_type=spec.room_type,
+                       bounds=[0.0, 0.0, room.width, room.depth], floor_color=room.floor_color,
+                       floor_material=room.floor_material, texture_seed=room.texture_seed)]
 
 
 def _vector(value, n: int, what: str, *, positive: bool = False) -> None:
@@ -121,9 +140,17 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
     if spec.version not in READABLE_VERSIONS:
         raise SceneError(f"scene version {spec.version} is not supported "
                          f"(this build reads versions {READABLE_VERSIONS})")
-    if spec.room_type not in ROOM_TYPES:
-        raise SceneError(f"unknown room_type {spec.room_type!r}; expected one of {ROOM_TYPES}")
     room = spec.room
+    if spec.rooms:
+        if spec.room_type != HOUSE:
+            raise SceneError(f"a scene with rooms has room_type {HOUSE!r}, got "
+                             f"{spec.room_type!r}")
+        validate_house(spec.rooms, spec.walls, room.width, room.depth, HOUSE_ROOM_TYPES)
+    elif spec.room_type not in ROOM_TYPES:
+        raise SceneError(f"unknown room_type {spec.room_type!r}; expected one of {ROOM_TYPES}"
+                         f" (or {HOUSE!r} with a list of rooms)")
+    elif spec.walls:
+        raise SceneError("walls are listed only with rooms (a one-room scene has its four)")
     _vector([room.width, room.depth, room.height, room.wall_thickness], 4,
             "room width/depth/height/wall_thickness", positive=True)
     _color(room.floor_color, "room.floor_color")
@@ -177,14 +204,17 @@ def validate_scene(spec: SceneSpec) -> SceneSpec:
 
 
 def check_inside_room(spec: SceneSpec, xyz, what: str) -> None:
-    """A point (e.g. a camera) strictly inside the room's walls, below its ceiling; a
+    """A point (e.g. a camera) strictly inside a room's walls, below its ceiling; a
     camera outside would render the back of a wall or nothing at all."""
     room = spec.room
     x, y, z = (float(v) for v in xyz)
-    if not (0 < x < room.width and 0 < y < room.depth and 0 < z < room.height):
+    inside = any(r.bounds[0] < x < r.bounds[2] and r.bounds[1] < y < r.bounds[3]
+                 for r in scene_rooms(spec))
+    if not (inside and 0 < z < room.height):
+        rooms = "; ".join(f"{r.name} [{r.bounds[0]:g}, {r.bounds[2]:g}] x "
+                          f"[{r.bounds[1]:g}, {r.bounds[3]:g}]" for r in scene_rooms(spec))
         raise SceneError(f"{what} ({x:g}, {y:g}, {z:g}) lies outside the room: expected "
-                         f"0 < x < {room.width:g}, 0 < y < {room.depth:g}, "
-                         f"0 < z < {room.height:g} m")
+                         f"inside {rooms}, 0 < z < {room.height:g} m")
 
 
 def scene_from_yaml(text: str, *, source: str = "<string>") -> SceneSpec:

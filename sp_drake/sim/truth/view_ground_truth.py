@@ -14,7 +14,8 @@ from sp_drake.sim.render.cameras import look_at
 from sp_drake.sim.scene.free_space import free_spots
 from sp_drake.sim.truth.ground_truth import GroundTruth, ground_truth
 from sp_drake.sim.render.renderer import Frame, SceneRenderer
-from sp_drake.sim.scene.scene_spec import SceneSpec
+from sp_drake.sim.scene.house_spec import room_at
+from sp_drake.sim.scene.scene_spec import SceneSpec, scene_rooms
 
 HEAD_HEIGHT = 1.29  # Stretch head camera above the floor at lift-independent head pose (m)
 
@@ -56,15 +57,19 @@ def default_camera_pose(scene: SceneSpec, *, height: float = HEAD_HEIGHT,
                         distance: float = 2.6) -> RigidTransform:
     """A head-height view of the largest receptacle from the free spot whose distance to
     it is nearest `distance` (the room centre when nothing is free)."""
+    rooms = scene_rooms(scene)
     if scene.furniture:
         target_f = max(scene.furniture, key=lambda f: f.size[0] * f.size[1])
         target = np.array([target_f.xy[0], target_f.xy[1], 0.6 * target_f.size[2]])
+        room = room_at(rooms, *target_f.xy) or rooms[0]
     else:
-        target = np.array([scene.room.width / 2, scene.room.depth / 2, 0.5])
-    spots = free_spots(scene)
+        room = rooms[0]
+        target = np.array([(room.bounds[0] + room.bounds[2]) / 2,
+                           (room.bounds[1] + room.bounds[3]) / 2, 0.5])
+    spots = free_spots(scene, room=room.name)  # in the target's room: no wall between
     if spots:
         x, y = min(spots, key=lambda p: abs(math.hypot(p[0] - target[0], p[1] - target[1])
                                             - distance))
     else:
-        x, y = scene.room.width / 2, scene.room.depth / 2
+        x, y = (room.bounds[0] + room.bounds[2]) / 2, (room.bounds[1] + room.bounds[3]) / 2
     return look_at([x, y, height], target)

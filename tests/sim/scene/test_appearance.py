@@ -9,7 +9,7 @@ from sp_drake.sim.render.cameras import CameraSpec, look_at
 from sp_drake.sim.render.renderer import SceneRenderer
 from sp_drake.sim.scene.appearance import classic_look
 from sp_drake.sim.scene.sampler import sample_scene
-from sp_drake.sim.scene.scene_spec import scene_from_yaml, scene_to_yaml
+from sp_drake.sim.scene.scene_spec import SCENE_FORMAT_VERSION, scene_from_yaml, scene_to_yaml
 from sp_drake.vocabulary import canonical_receptacle
 
 V1_SCENE = """version: 1
@@ -57,12 +57,12 @@ def test_classic_look_keeps_the_layout_and_drops_the_appearance():
     assert [(o.xyz, o.size) for o in old.objects] == [(o.xyz, o.size) for o in scene.objects]
 
 
-def test_version_1_files_load_with_the_old_look_and_save_as_version_2():
+def test_version_1_files_load_with_the_old_look_and_save_as_the_current_version():
     scene = scene_from_yaml(V1_SCENE)
     assert scene.version == 1 and scene.lighting.lights == []
     assert all(p.material == FLAT for p in scene.furniture + scene.objects)
     saved = scene_from_yaml(scene_to_yaml(scene))
-    assert saved.version == 2 and replace(saved, version=1) == scene
+    assert saved.version == SCENE_FORMAT_VERSION == 3 and replace(saved, version=1) == scene
 
 
 def test_an_edited_material_changes_the_image_but_not_the_labels():

@@ -20,7 +20,22 @@ def test_round_trip(tmp_path):
 @pytest.mark.parametrize("text, message", [
     ("room: [1, 2", "not valid YAML"),
     ("- 1\n- 2\n", "expected a YAML mapping"),
-    ("rooms: {}\n", "does not match the scene schema"),
+    ("cellar: {}\n", "does not match the scene schema"),
+    ("room_type: house\n", "unknown room_type 'house'.*with a list of rooms"),
+    ("walls: [{start: [0, 0], end: [1, 0]}]\n", "walls are listed only with rooms"),
+    ("rooms: [{name: a, bounds: [0, 0, 2, 2]}]\n", "a scene with rooms has room_type 'house'"),
+    ("room_type: house\nrooms: [{name: a, bounds: [0, 0, 9, 2]}]\n", "leave the house"),
+    ("room_type: house\nrooms: [{name: a, room_type: garage, bounds: [0, 0, 2, 2]}]\n",
+     "unknown room_type 'garage'"),
+    ("room_type: house\nrooms: [{name: a, bounds: [0, 0, 3, 3]}, {name: b, bounds: [2, 0, 5, 3]}]\n",
+     "rooms\\[1\\] \\(b\\) overlaps room 'a'"),
+    ("room_type: house\nrooms: [{name: a, bounds: [0, 0, 2, 3]}]\n"
+     "walls: [{start: [2.05, 0], end: [2.05, 3], doors: [[1, 1.5]]}]\n", "at least 0.8 m"),
+    ("room_type: house\nrooms: [{name: a, bounds: [0, 0, 2, 3]}]\n"
+     "walls: [{start: [0, 0], end: [2, 3]}]\n", "along x or along y"),
+    ("room_type: house\nrooms: [{name: a, bounds: [0, 0, 2, 3]}]\n"
+     "walls: [{start: [2.05, 0], end: [2.05, 3], doors: [[0.5, 1.5], [1.2, 2.5]]}]\n",
+     "overlaps another door"),
     ("room: {width: wide}\n", "does not match the scene schema"),
     ("room: {width: -1}\n", "must be positive"),
     ("room_type: garage\n", "unknown room_type"),
