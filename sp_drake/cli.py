@@ -398,7 +398,9 @@ def _esp_run(args) -> int:
 def _esp_summary(args) -> int:
     from sp_drake.esp.summary import write_summary
 
-    _, table = write_summary(args.out)
+    if not Path(args.out).is_dir():
+        raise ConfigError(f"no run folder {args.out}")
+    _, table = write_summary(args.out, episodes_file=args.episodes)
     print(table, end="")
     return 0
 
@@ -671,6 +673,8 @@ def _add_esp(sub) -> None:
     run.set_defaults(func=_esp_run)
     summary = esp.add_parser("summary", help="the tables of a (partial) run folder")
     summary.add_argument("--out", type=Path, required=True)
+    summary.add_argument("--episodes", type=Path, default=None,
+                         help="only the episodes of this episode file (tables named after it)")
     summary.set_defaults(func=_esp_summary)
 
 

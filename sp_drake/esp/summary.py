@@ -2,7 +2,9 @@
 rooms, the failure-mode breakdown (as the paper reports it: a share of the failed
 episodes), path length, steps, time to first sight of a valid receptacle, coverage, and time
 per episode. Read from the per-episode JSON files, so a partial or resumed run summarises
-what it has (records written before a figure existed lack it and are left out of it).
+what it has (records written before a figure existed lack it and are left out of it). A
+summary can be limited to the episodes of one episode file (the first 100 of a larger
+batch, say): its tables are then written beside the full ones, named after that file.
 """
 
 import json
@@ -17,9 +19,12 @@ SUMMARY_JSON = "summary.json"
 SUMMARY_MD = "summary.md"
 
 
-def load_records(out) -> list[dict]:
+def load_records(out, episode_ids=None) -> list[dict]:
+    """The records under `out`; with `episode_ids`, only those episodes'."""
     records = []
     for path in sorted(Path(out).glob("episodes/*/*.json")):
+        if episode_ids is not None and path.stem not in episode_ids:
+            continue
         try:
             records.append(json.loads(path.read_text()))
         except (OSError, ValueError):
@@ -139,9 +144,19 @@ def markdown(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_summary(out) -> tuple[dict, str]:
-    summary = summarize(load_records(out))
+def write_summary(out, episodes_file=None) -> tuple[dict, str]:
+    """Summarise the run under `out` into summary.json and summary.md; with `episodes_file`
+    (an episode YAML), only its episodes, into summary.<file stem>.json and .md."""
+    json_name, md_name = SUMMARY_JSON, SUMMARY_MD
+    episode_ids = None
+    if episodes_file is not None:
+        from sp_drake.esp.episodes import load_episodes
+
+        episode_ids = {e.episode_id for e in load_episodes(episodes_file).episodes}
+        stem = Path(episodes_file).stem
+        json_name, md_name = f"summary.{stem}.json", f"summary.{stem}.md"
+    summary = summarize(load_records(out, episode_ids))
     text = markdown(summary)
-    atomic_write_text(Path(out) / SUMMARY_JSON, json.dumps(summary, indent=1))
-    atomic_write_text(Path(out) / SUMMARY_MD, text)
+    atomic_write_text(Path(out) / json_name, json.dumps(summary, indent=1))
+    atomic_write_text(Path(out) / md_name, text)
     return summary, text
