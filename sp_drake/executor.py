@@ -9,13 +9,17 @@ twice (a retry) writes the same files, and a rerun of the whole command finishes
 
 A worker lost mid-task (killed, out of memory) is retried up to `max_retries` times; a task
 that still does not finish, or that raises, is handed to the job's `on_failure(job,
-reason)`, which records it as failed in the job's own output; the batch goes on.
+reason)`, which records it as failed in the job's own output; the batch goes on. A batch
+process killed outright (kill -9) takes its local workers with it, so a rerun of the
+command does not share the cores with orphans still finishing the last tasks.
 """
 
+import ctypes
 import logging
 import multiprocessing
 import os
 import pickle
+import signal
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -84,6 +88,20 @@ def _no_setup():
     return None
 
 
+PR_SET_PDEATHSIG = 1  # prctl option (Linux): the signal a process gets when its parent dies
+
+
+def _die_with_parent(parent: int) -> None:
+    """Pool worker initializer: the kernel kills the worker when the batch process dies
+    (Linux; elsewhere a worker ends after the task it holds)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:  # the parent died before the call above
+        os._exit(1)
+
+
 # The per-process state of a worker: (key of the setup that built it, the state).
 _STATE: dict = {}
 
@@ -147,7 +165,9 @@ def _run_pool(task, jobs, executor: Executor, setup, setup_args, failed,
     rounds = [list(range(len(jobs)))[k:k + size] for k in range(0, len(jobs), size)]
     for todo in rounds:
         while todo:
-            with ProcessPoolExecutor(max_workers=executor.workers, mp_context=context) as pool:
+            with ProcessPoolExecutor(max_workers=executor.workers, mp_context=context,
+                                     initializer=_die_with_parent,
+                                     initargs=(os.getpid(),)) as pool:
                 futures = {pool.submit(_call, task, setup, setup_args, jobs[i]): i
                            for i in todo}
                 todo = []

@@ -1,9 +1,12 @@
 """The executor seam with local processes: the same results in process and in a pool,
-state built once per worker, failures recorded without stopping the batch, and a worker
-killed with SIGKILL retried."""
+state built once per worker, failures recorded without stopping the batch, a worker
+killed with SIGKILL retried, and workers that die with a batch killed with SIGKILL."""
 
 import os
 import signal
+import subprocess
+import sys
+import time
 
 import pytest
 
@@ -131,3 +134,51 @@ def test_workers_are_replaced_after_their_task_limit():
     assert len(set(pids)) == 3 and os.getpid() not in pids
     same = [r for _, r in run_tasks(_pid, range(3), executor=Executor(workers=1))]
     assert set(same) == {os.getpid()}  # no limit, one worker: in this process
+
+
+BATCH_THAT_HANGS = """
+import os, sys, time
+from sp_drake.executor import Executor, run_tasks
+
+def hang(_, job):
+    with open(os.path.join(sys.argv[1], f"worker-{os.getpid()}"), "w"):
+        pass
+    time.sleep(60)
+
+if __name__ == "__main__":
+    list(run_tasks(hang, range(2), executor=Executor(workers=2)))
+"""
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="parent-death signal")
+def test_workers_die_with_a_batch_killed_with_sigkill(tmp_path):
+    script = tmp_path / "batch.py"  # a file: spawned workers import the task from it
+    script.write_text(BATCH_THAT_HANGS)
+    batch = subprocess.Popen([sys.executable, str(script), str(tmp_path)])
+    try:
+        deadline = time.monotonic() + 60
+        while len(list(tmp_path.glob("worker-*"))) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        workers = [int(p.name.split("-")[1]) for p in tmp_path.glob("worker-*")]
+        assert len(workers) == 2 and all(_alive(pid) for pid in workers)
+        batch.kill()
+        batch.wait()
+        deadline = time.monotonic() + 10
+        while any(_alive(pid) for pid in workers) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not any(_alive(pid) for pid in workers)
+    finally:
+        batch.kill()
+        for p in tmp_path.glob("worker-*"):
+            try:
+                os.kill(int(p.name.split("-")[1]), signal.SIGKILL)
+            except ProcessLookupError:
+                pass
