@@ -195,7 +195,7 @@ def _eval(args) -> int:
     elif args.method == "random":
         options = {"seed": args.seed}
     elif args.method == "clip-unet":
-        options = {"checkpoint": args.checkpoint}
+        options = {"checkpoint": args.checkpoint, **_peak_option(args)}
     make_method(args.method, **options)  # a bad option fails here, before any task
     dataset = SPDataset(args.data, args.split)
     n = len(dataset) if args.limit is None else min(args.limit, len(dataset))
@@ -264,7 +264,7 @@ def _predict(args) -> int:
     from sp_drake.vocabulary import check_object_category
 
     name = object_name(args.object)
-    placer = SemanticPlacer.load(args.checkpoint)
+    placer = SemanticPlacer.load(args.checkpoint, **_peak_option(args))
     label = name if placer.open_vocabulary else check_object_category(name)
     image = read_rgb(args.image)
     if placer.open_vocabulary:
@@ -354,11 +354,26 @@ def _esp_episodes(args) -> int:
     return 0
 
 
+def _peak_option(args) -> dict:
+    """clip-unet's `peak_fraction` when the command line sets it (else the placer's own)."""
+    from sp_drake.perception.peak_regions import check_peak_fraction
+
+    if args.peak_fraction is None:
+        return {}
+    return {"peak_fraction": check_peak_fraction(args.peak_fraction)}
+
+
+def _add_peak_flag(parser) -> None:
+    parser.add_argument("--peak-fraction", type=float, default=None,
+                        help="clip-unet: keep, in each region over 0.5, the pixels within "
+                             "this fraction of its peak (default 0.9; 0: every pixel)")
+
+
 def _esp_options(args) -> dict:
     if args.sp_method == "prior-detector":
         return {"detector": args.detector, "seed": args.seed}
     if args.sp_method == "clip-unet":
-        return {"checkpoint": args.checkpoint}
+        return {"checkpoint": args.checkpoint, **_peak_option(args)}
     if args.sp_method == "random":
         return {"seed": args.seed}
     return {}
@@ -537,6 +552,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--keep", default="all", choices=["all", "largest"],
                     help="prior-detector: all masks (paper) or the largest (official code)")
     ev.add_argument("--checkpoint", help="clip-unet: a checkpoint folder")
+    _add_peak_flag(ev)
     ev.add_argument("--mode", default="paper", choices=["paper", "official"])
     ev.add_argument("--seed", type=int, default=0)
     ev.add_argument("--limit", type=int, default=None, help="score the first N samples")
@@ -578,6 +594,7 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("--out", required=True, help="overlay PNG; _prob.png/.npy, _mask.png "
                                                  "beside it")
     pr.add_argument("--checkpoint", help="a saved model folder (default: the shipped model)")
+    _add_peak_flag(pr)
     pr.set_defaults(func=_predict)
 
     model = sub.add_parser("model", help="saved models").add_subparsers(
@@ -659,6 +676,7 @@ def _add_esp(sub) -> None:
     run.add_argument("--sp-method", default="oracle", choices=ESP_METHODS)
     run.add_argument("--checkpoint", type=Path, default=None,
                      help="clip-unet model folder (default: the shipped model)")
+    _add_peak_flag(run)
     run.add_argument("--detector", default="realistic", choices=("perfect", "realistic"),
                      help="prior-detector's simulated detector")
     run.add_argument("--seed", type=int, default=0)

@@ -34,6 +34,10 @@ def _error(capsys) -> str:
     (["train", "--size", "50", "70"], "model.input_size [50, 70]: expected each side a "
                                       "multiple of 16"),
     (["inpaint", "build", "--images", "p", "--out", "o", "--dilate", "nan"], "dilate"),
+    (["eval", "--data", "d", "--method", "clip-unet", "--out", "o", "--peak-fraction", "1.5"],
+     "peak_fraction 1.5: expected a number in [0, 1)"),
+    (["predict", "--image", "i.png", "--object", "book", "--out", "o/p.png",
+      "--peak-fraction", "-1"], "peak_fraction -1.0"),
 ])
 def test_bad_flags_are_one_line_and_exit_2(tmp_path, monkeypatch, capsys, args, message):
     monkeypatch.chdir(tmp_path)

@@ -38,8 +38,10 @@ def pending_scenes(root: Path, config: DatasetConfig) -> list[int]:
     return [i for i in range(config.scenes) if not part_path(root, i).is_file()]
 
 
-# A scene's renders: one core, and the VTK scene plus its samples in memory.
-SCENE_COST = TaskCost(cpus=1, memory_mb=1500)
+# A scene's renders: one core, and the VTK scene plus its samples in memory. A process
+# keeps about 35 MB of every scene it renders (measured: 6.8 GB after 195 scenes in one
+# process), so a worker is replaced after 50 scenes.
+SCENE_COST = TaskCost(cpus=1, memory_mb=1500, max_per_worker=50)
 
 
 def _generate_one(_, job):

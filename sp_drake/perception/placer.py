@@ -1,7 +1,8 @@
 """`SemanticPlacer`: a trained CLIP-UNet as an SP method — RGB image of any size and an
 object name in, float32 placement probabilities at the image's size out. A model with the
 sentence text encoder takes any object name; the others take the trained categories and
-their aliases."""
+their aliases. Each region over 0.5 is cut down to the pixels near its peak
+(`peak_regions`; `peak_fraction=0` gives the network's probabilities as they are)."""
 
 import copy
 from dataclasses import asdict
@@ -13,22 +14,25 @@ import torch.nn.functional as F
 from sp_drake.errors import CheckpointError, ImageError, SPError
 from sp_drake.perception.bn_folding import fold_batchnorm
 from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
+from sp_drake.perception.peak_regions import check_peak_fraction, peak_regions
 from sp_drake.shipped import shipped_model_dir
 
 DEFAULT_MODEL = shipped_model_dir(missing_ok=True)
+PEAK_FRACTION = 0.9  # chosen on val: regions as large as the objects' masks (peak_regions)
 
 
 class SemanticPlacer:
     name = "clip-unet"
 
     def __init__(self, model: CLIPUNet, *, source: str = "", precision: str = "auto",
-                 batch_size: int = 8):
+                 batch_size: int = 8, peak_fraction: float = PEAK_FRACTION):
         # A copy with BatchNorm folded into the convolutions: the same function, faster
         # (most under bf16); `model` itself is left as it was and may go on training.
         self.model = fold_batchnorm(copy.deepcopy(model).eval())
         self.source = source
         self.bf16 = use_bf16(precision)
         self.batch_size = batch_size
+        self.peak_fraction = check_peak_fraction(peak_fraction)
         # bf16: weights cast once, not by autocast on every call (frozen weights are not
         # in autocast's cast cache)
         self.dtype = torch.bfloat16 if self.bf16 else torch.float32
@@ -54,7 +58,7 @@ class SemanticPlacer:
 
     def config(self) -> dict:
         return {"name": self.name, "checkpoint": self.source, "bf16": self.bf16,
-                **asdict(self.model.config)}
+                "peak_fraction": self.peak_fraction, **asdict(self.model.config)}
 
     @property
     def open_vocabulary(self) -> bool:
@@ -85,7 +89,8 @@ class SemanticPlacer:
             for im, lg in zip(chunk, logits):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
                                    align_corners=False)
-                out.append(torch.sigmoid(lg[0, 0]).numpy().astype(np.float32))
+                prob = torch.sigmoid(lg[0, 0]).numpy().astype(np.float32)
+                out.append(peak_regions(prob, self.peak_fraction))
         return out
 
     def _to_input(self, image: np.ndarray) -> torch.Tensor:
