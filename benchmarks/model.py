@@ -25,6 +25,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import torch
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -33,7 +34,8 @@ from machine import machine_info  # noqa: E402
 from sp_drake.data.augment import augment  # noqa: E402
 from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig, cpu_has_bf16  # noqa: E402
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
-from sp_drake.perception.placer import SemanticPlacer  # noqa: E402
+from sp_drake.perception.peak_regions import peak_regions  # noqa: E402
+from sp_drake.perception.placer import PEAK_FRACTION, SemanticPlacer  # noqa: E402
 from sp_drake.training import dice_loss  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
 
@@ -167,8 +169,23 @@ def placer_seconds(placer: SemanticPlacer, frames: int) -> list[float]:
     return times[WARMUP:]
 
 
+def peak_regions_seconds(frames: int) -> list[float]:
+    """The placer's decoding alone, on a map of object-sized bumps over a broad region."""
+    y, x = np.mgrid[:PLACER_FRAME[0], :PLACER_FRAME[1]]
+    prob = np.full(PLACER_FRAME, 0.55, np.float32)
+    for cy, cx in [(60, 80), (120, 220), (200, 150)]:
+        prob += 0.4 * np.exp(-((y - cy) ** 2 + (x - cx) ** 2) / 200.0).astype(np.float32)
+    times = []
+    for _ in range(WARMUP + frames):
+        t0 = time.perf_counter()
+        peak_regions(prob, PEAK_FRACTION)
+        times.append(time.perf_counter() - t0)
+    return times[WARMUP:]
+
+
 def measure_placer(args, modes) -> list[dict]:
-    """Folded and unfolded timed alternately per precision (the same load for both)."""
+    """Folded and unfolded timed alternately per precision (the same load for both); the
+    frames include the decoding into peak regions, which is also timed alone."""
     if PLACER_ENCODER not in ENCODER_CHANNELS:
         print(f"encoder {PLACER_ENCODER} not available: placer rows skipped")
         return []
@@ -190,6 +207,10 @@ def measure_placer(args, modes) -> list[dict]:
             print(f"placer {PLACER_ENCODER} {PLACER_FRAME[0]}x{PLACER_FRAME[1]} frame "
                   f"({PLACER_INPUT[0]}x{PLACER_INPUT[1]} input) {mode} {kind}: "
                   f"{row['ms_per_frame']:6.1f} ms/frame")
+    decoding = round(1e3 * statistics.median(peak_regions_seconds(10 * args.frames)), 2)
+    rows.append({"part": "peak_regions", "frame": list(PLACER_FRAME),
+                 "peak_fraction": PEAK_FRACTION, "ms_per_frame": decoding})
+    print(f"peak regions alone, {PLACER_FRAME[0]}x{PLACER_FRAME[1]}: {decoding} ms/frame")
     return rows
 
 
