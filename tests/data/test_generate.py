@@ -12,7 +12,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from sp_drake.data import scene_samples
+from sp_drake.data import generate, scene_samples
 from sp_drake.data.camera_effects import CameraEffects
 from sp_drake.data.coco import export_coco
 from sp_drake.data.dataset import SPDataset
@@ -120,6 +120,8 @@ def test_failed_scene_is_recorded_and_skipped(tmp_path, monkeypatch):
         raise SceneError(f"could not lay out a {room_type} for seed {seed}")
 
     monkeypatch.setattr(scene_samples, "sample_scene", impossible)
+    # in this process (no worker limit), where the patched sampler is the one called
+    monkeypatch.setattr(generate, "SCENE_COST", replace(generate.SCENE_COST, max_per_worker=0))
     records = generate_dataset(tmp_path / "failing", tiny_config(scenes=2), progress=False)
     assert records == []
     parts = read_parts(tmp_path / "failing")
