@@ -18,13 +18,14 @@ way is skipped when its output is there, so the same command finishes an interru
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import yaml
 
-from sp_drake.data.format import read_manifest, write_manifest
+from sp_drake.data.format import read_manifest, scene_dir, write_manifest
 from sp_drake.files import atomic_write_text
 
 REPO = Path(__file__).resolve().parent.parent
@@ -32,19 +33,27 @@ SHIPPED_RECIPE = REPO / "models" / "sp_default" / "train.yaml"
 SWEEP = REPO / "scripts" / "peak_fraction_sweep.py"
 
 
-def dataset_view(out: Path, info_from: Path, sources: dict[str, tuple[Path, list[dict]]]):
-    """A dataset root at `out` made of other datasets' records, each source's files reached
-    through a link named by its key, its records' file paths prefixed with it; the source
-    keyed "" lends its `samples` folder as this root's own (what `--from-sim` reads)."""
+def dataset_view(out: Path, info_from: Path, sources: dict[Path, list[dict]]) -> int:
+    """A dataset root at `out` made of other datasets' records, keyed by source root. The
+    first source's files keep their paths, with the rest of its scene folders (scene.yaml:
+    what `--from-sim` reads); each other source's go under a folder of their own. Files are
+    hard links (a dataset refuses paths that lead outside its root, so no symlinks)."""
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "dataset.json", (info_from / "dataset.json").read_text())
     records = []
-    for key, (root, recs) in sources.items():
-        link, target = (out / key, root) if key else (out / "samples", root / "samples")
-        if not link.exists():
-            link.symlink_to(target.resolve(), target_is_directory=True)
-        records += [{**r, "files": {k: f"{key}/{v}" if key else v
-                                    for k, v in r["files"].items()}} for r in recs]
+    for i, (root, recs) in enumerate(sources.items()):
+        prefix = "" if i == 0 else f"source{i}/"
+        files = {f for r in recs for f in r["files"].values()}
+        if i == 0:
+            files |= {str(f.relative_to(root)) for s in {r["scene_id"] for r in recs}
+                      for f in scene_dir(root, s).iterdir() if f.is_file()}
+        for f in files:
+            link = out / f"{prefix}{f}"
+            if not link.exists():
+                link.parent.mkdir(parents=True, exist_ok=True)
+                os.link(Path(root) / f, link)
+        records += [{**r, "files": {k: f"{prefix}{v}" for k, v in r["files"].items()}}
+                    for r in recs]
     write_manifest(out, records)
     return len(records)
 
@@ -102,14 +111,13 @@ def main() -> None:
     train_recs = [r for r in records if r["split"] == "train" and r["scene_id"] in chosen]
     val_recs = [r for r in records if r["split"] == "val"]
     clean = args.out / "clean"
-    dataset_view(clean, args.data, {"": (args.data, train_recs + val_recs)})
+    dataset_view(clean, args.data, {args.data: train_recs + val_recs})
     build = args.out / "inpainted_build"
     run([sys.executable, "-m", "sp_drake.cli", "inpaint", "build", "--from-sim", str(clean),
          "--splits", "train", "--out", str(build), "--workers", str(args.workers),
          "--quiet"])
     inpainted = args.out / "inpainted"
-    dataset_view(inpainted, clean, {"": (build, read_manifest(build)),
-                                    "src": (args.data, val_recs)})
+    dataset_view(inpainted, clean, {build: read_manifest(build), args.data: val_recs})
 
     first = dict(lr=1e-3, warmup=min(200, args.steps // 4))
     second = dict(lr=3e-4, warmup=min(50, args.finetune_steps // 4))
