@@ -7,7 +7,7 @@ recipe (`models/sp_default/train.yaml`) and is scored on the clean dataset's val
 the placer's decoding (`scripts/peak_fraction_sweep.py`, peak fraction 0.9, and 0: the map
 as it is).
 
-    .venv/bin/python scripts/two_stage_table.py --data data/sp_rich --scenes 40 \
+    .venv/bin/python scripts/two_stage_table.py --data data/sp_rich --scenes 30 \
         --steps 400 --finetune-steps 200 --out runs/two_stage
 
 Both training sets come from the same first `--scenes` train scenes of `--data`: the clean
@@ -33,7 +33,7 @@ SHIPPED_RECIPE = REPO / "models" / "sp_default" / "train.yaml"
 SWEEP = REPO / "scripts" / "peak_fraction_sweep.py"
 
 
-def dataset_view(out: Path, info_from: Path, sources: dict[Path, list[dict]]) -> int:
+def dataset_view(out: Path, info_from: Path, sources: dict[Path, list[dict]]) -> None:
     """A dataset root at `out` made of other datasets' records, keyed by source root. The
     first source's files keep their paths, with the rest of its scene folders (scene.yaml:
     what `--from-sim` reads); each other source's go under a folder of their own. Files are
@@ -55,7 +55,6 @@ def dataset_view(out: Path, info_from: Path, sources: dict[Path, list[dict]]) ->
         records += [{**r, "files": {k: f"{prefix}{v}" for k, v in r["files"].items()}}
                     for r in recs]
     write_manifest(out, records)
-    return len(records)
 
 
 def run(cmd: list[str]) -> None:
@@ -97,7 +96,7 @@ def score(name: str, model: Path, data: Path, every: int, out: Path) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", type=Path, required=True, help="a generated dataset")
-    parser.add_argument("--scenes", type=int, default=40, help="train scenes used")
+    parser.add_argument("--scenes", type=int, default=30, help="train scenes used")
     parser.add_argument("--steps", type=int, default=400, help="steps of a first stage")
     parser.add_argument("--finetune-steps", type=int, default=200)
     parser.add_argument("--every", type=int, default=6, help="score every N-th val sample")
