@@ -228,7 +228,13 @@ def _train(args) -> int:
                                                  "batch_size", "lr", "max_steps", "seed")
              if getattr(args, key) is not None}
     config = replace(config, model=replace(config.model, **model), **flags)
-    run = train(config, resume=args.resume, progress=not args.quiet, nproc=args.nproc)
+    level = logger.level
+    if not args.quiet and logger.getEffectiveLevel() > logging.INFO:
+        logger.setLevel(logging.INFO)  # the epochs' figures (and, off a terminal, progress)
+    try:
+        run = train(config, resume=args.resume, progress=not args.quiet, nproc=args.nproc)
+    finally:
+        logger.setLevel(level)
     if os.environ.get("RANK", "0") == "0":  # under torchrun, rank 0 reports
         print(f"trained: {run} (best model in {run / 'best'}, log in {run / 'log.csv'})")
     return 0

@@ -2,10 +2,11 @@
 (the losses are in `training_losses`, the run's config in `training_config`).
 
 A run folder holds `log.csv` + `log.png` (per-epoch loss and val TrP / RSP / RSR),
-`checkpoints/step-NNNNNNN/` (the last two: model + optimizer state, written atomically) and
-`best/` (the model with the best val TrP so far; what `SemanticPlacer.load` and `--init`
-read). The run is a pure function of its config: sample order and augmentation derive from
-(seed, epoch, index), the learning rate from the step, so `resume` continues exactly.
+`checkpoints/step-NNNNNNN/` (the last two: model + optimizer state, written atomically at
+each epoch's end and, with `checkpoint_every`, within epochs too) and `best/` (the model
+with the best val TrP so far; what `SemanticPlacer.load` and `--init` read). The run is a
+pure function of its config: sample order and augmentation derive from (seed, epoch,
+index), the learning rate from the step, so `resume` continues exactly.
 Validation scores the prediction at the model's input size (maps resized nearest), a
 training-time monitor; `sp_drake.evaluation` gives the paper's figures at native size.
 
@@ -50,6 +51,7 @@ from sp_drake.vocabulary import FLOOR_OBJECTS
 log = logging.getLogger(__name__)
 
 KEEP_CHECKPOINTS = 2
+PROGRESS_EVERY = 100  # steps between progress lines in the log when no bar is shown
 RUN_STATE = ("epoch", "batch", "step", "history", "best_trp", "loss_sum", "loss_count",
              "seconds")
 LOG_FIELDS = ("epoch", "step", "lr", "train_loss", "val_loss", "val_trp", "val_rsp", "val_rsr",
@@ -450,6 +452,14 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
             state["loss_count"] += 1
             bar.update(1)
             bar.set_postfix(loss=f"{loss.item():.3f}", lr=f"{lr:.2e}")
+            if main and not progress and state["step"] % PROGRESS_EVERY == 0:
+                log.info("step %d of %d: loss %.4f, lr %.2e, %.0f s", state["step"], stop_at,
+                         state["loss_sum"] / state["loss_count"], lr, time.perf_counter() - t0)
+            every = config.checkpoint_every
+            if (main and every and state["step"] % every == 0
+                    and state["batch"] < per_epoch and state["step"] < stop_at):
+                state["seconds"] = time.perf_counter() - t0
+                _write_run_checkpoint(out, model, optimizer, config, state)
             if state["step"] >= stop_at:
                 stop = True
                 break
@@ -463,6 +473,15 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
             state = shared[0]
     bar.close()
     return out
+
+
+def _write_run_checkpoint(out: Path, model, optimizer, config: TrainConfig, state: dict,
+                          val: dict | None = None) -> None:
+    """The checkpoint of the run's state at this step (the last KEEP_CHECKPOINTS kept)."""
+    meta = {"train": asdict(config), **state, **({"val": val} if val else {})}
+    write_checkpoint(out / "checkpoints" / f"step-{state['step']:07d}", model, optimizer, meta)
+    for old in sorted((out / "checkpoints").glob("step-*"))[:-KEEP_CHECKPOINTS]:
+        shutil.rmtree(old, ignore_errors=True)
 
 
 def _end_of_epoch(out: Path, model, optimizer, config: TrainConfig, state: dict, val_set,
@@ -479,15 +498,12 @@ def _end_of_epoch(out: Path, model, optimizer, config: TrainConfig, state: dict,
         state.update(epoch=state["epoch"] + 1, batch=0, loss_sum=0.0, loss_count=0)
     state["seconds"] = seconds
     trp = row.get("val_trp", float("nan"))
-    train_meta = {"train": asdict(config), **state, "val": row}
     if np.isfinite(trp) and trp > state["best_trp"]:
-        state["best_trp"] = train_meta["best_trp"] = trp
+        state["best_trp"] = trp
+        train_meta = {"train": asdict(config), **state, "val": row}
         _write_dir_atomically(out / "best", lambda p: write_model(p, model, extra=train_meta))
         log.info("new best val TrP %.3f at step %d", trp, state["step"])
-    write_checkpoint(out / "checkpoints" / f"step-{state['step']:07d}", model, optimizer,
-                     train_meta)
-    for old in sorted((out / "checkpoints").glob("step-*"))[:-KEEP_CHECKPOINTS]:
-        shutil.rmtree(old, ignore_errors=True)
+    _write_run_checkpoint(out, model, optimizer, config, state, val=row)
     _write_log(out, state["history"])
     log.info("epoch %d step %d: %s", row["epoch"], state["step"],
              ", ".join(f"{k} {v:.4g}" for k, v in row.items() if isinstance(v, float)))

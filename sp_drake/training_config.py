@@ -53,6 +53,9 @@ class TrainConfig:
     num_workers: int = 0
     val_limit: int = 0  # validate on this many evenly spaced val samples (0: all)
     eval_every: int = 1  # epochs
+    # also write a checkpoint every this many steps within an epoch (0: at epoch ends
+    # only), so a run stopped mid-epoch resumes losing at most that many steps
+    checkpoint_every: int = 0
 
     def __post_init__(self):
         check_types(self, "train config")
@@ -112,7 +115,8 @@ def _check_values(c: TrainConfig) -> None:
              ("bce_pos_weight", c.bce_pos_weight > 0, "> 0"),
              ("focal_gamma", c.focal_gamma >= 0, ">= 0"),
              ("num_workers", c.num_workers >= 0, ">= 0"), ("val_limit", c.val_limit >= 0, ">= 0"),
-             ("eval_every", c.eval_every >= 1, ">= 1")]
+             ("eval_every", c.eval_every >= 1, ">= 1"),
+             ("checkpoint_every", c.checkpoint_every >= 0, ">= 0 (0: at epoch ends only)")]
     choices = [("optimizer", ("adamw", "sgd")), ("schedule", ("cosine", "step")),
                ("precision", ("auto", "fp32", "bf16")), ("dice", DICE_MODES),
                ("balance", BALANCE_MODES)]

@@ -231,6 +231,33 @@ def test_resume_continues_exactly(reference, recipe, request, tiny_data, tmp_pat
     assert [r["val_loss"] for r in part_rows] == [r["val_loss"] for r in full_rows]
 
 
+def test_a_mid_epoch_checkpoint_resumes_exactly(run, tiny_data, tmp_path, caplog,
+                                                monkeypatch):
+    """checkpoint_every writes checkpoints within epochs, and a run stopped after one (its
+    epoch-end checkpoint gone) finishes as the uninterrupted run does. Without a bar, the
+    log gets progress lines."""
+    monkeypatch.setattr("sp_drake.training.PROGRESS_EVERY", 1)
+    steps_per_epoch = int(_history(run)[0]["step"])
+    assert steps_per_epoch >= 2  # so the epochs have a step that is not their last
+    part = tmp_path / "part"
+    with caplog.at_level("INFO", logger="sp_drake"):
+        train(_config(tiny_data, part, checkpoint_every=1), progress=False)
+    steps = sorted(int(p.name[5:]) for p in (part / "checkpoints").glob("step-*"))
+    assert steps == [2 * steps_per_epoch - 1, 2 * steps_per_epoch]
+    assert f"step 1 of {2 * steps_per_epoch}: loss" in caplog.text
+    shutil.rmtree(latest_checkpoint(part))
+    mid = json.loads((latest_checkpoint(part) / "config.json").read_text())
+    assert mid["batch"] == steps_per_epoch - 1 and len(mid["history"]) == 1
+    train(_config(tiny_data, part, checkpoint_every=1), resume=True, progress=False)
+    a, b = load_file(latest_checkpoint(run) / "model.safetensors"), \
+        load_file(latest_checkpoint(part) / "model.safetensors")
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert [r["train_loss"] for r in _history(part)] == \
+        [r["train_loss"] for r in _history(run)]
+    with pytest.raises(ConfigError, match="checkpoint_every"):
+        _config(tiny_data, part, checkpoint_every=-1)
+
+
 def test_resume_from_a_corrupt_checkpoint_is_a_clear_error(run, tiny_data, tmp_path):
     out = shutil.copytree(run, tmp_path / "run")
     opt = latest_checkpoint(out) / "optimizer.safetensors"
