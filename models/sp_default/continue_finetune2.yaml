@@ -1,7 +1,7 @@
-# Frozen against fine-tuned encoder, measured from the same start: the shipped model
+# Frozen against fine-tuned encoder, measured from the same start: train_narrow.yaml's run
 # trained one more epoch of the same recipe at a lower learning rate, with the encoder's
 # last two stages (strides 16 and 32) fine-tuned, their BatchNorm training too.
-# sp-drake train --config models/sp_default/continue_finetune2.yaml --init runs/sp_default/best
+# sp-drake train --config models/sp_default/continue_finetune2.yaml --init runs/sp_narrow/best
 data: data/sp_rich
 out: runs/continue_finetune2
 model:

@@ -1,7 +1,7 @@
-# Frozen against fine-tuned encoder, measured from the same start: the shipped model
+# Frozen against fine-tuned encoder, measured from the same start: train_narrow.yaml's run
 # trained one more epoch of the same recipe at a lower learning rate, with the encoder
-# still frozen (the control).
-# sp-drake train --config models/sp_default/continue_frozen.yaml --init runs/sp_default/best
+# still frozen (the control; the model shipped before the wider decoder).
+# sp-drake train --config models/sp_default/continue_frozen.yaml --init runs/sp_narrow/best
 data: data/sp_rich
 out: runs/continue_frozen
 model:

@@ -1,8 +1,9 @@
-# The shipped model trained on: two more epochs on the train split generated from today's
-# data.yaml (9 views per alarm clock), at a lower learning rate and with the BCE's positive
-# pixels weighted 5 instead of 3, so that the map reaches 0.5 on more of the targets (the
-# model before put no pixel over 0.5 in 24% of the val images with a target).
-# sp-drake train --config models/sp_default/continue_pos5.yaml --init models/sp_default
+# The model shipped before the wider decoder (continue_frozen.yaml's) trained on: two more
+# epochs on the train split generated from today's data.yaml (9 views per alarm clock), at
+# a lower learning rate and with the BCE's positive pixels weighted 5 instead of 3, so that
+# the map reaches 0.5 on more of the targets (the model before put no pixel over 0.5 in 24%
+# of the val images with a target).
+# sp-drake train --config models/sp_default/continue_pos5.yaml --init runs/continue_frozen/best
 data: data/sp_rich
 out: runs/continue_pos5
 model:
