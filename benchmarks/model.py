@@ -10,7 +10,8 @@ same run (medians over timed calls after warm-up):
   image at 192x256), since the loop runs it in the same process (num_workers 0);
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
-  input), its BatchNorm folded (as the placer runs) against the unfolded model.
+  input, the decoder width of models/sp_default), its BatchNorm folded (as the placer runs)
+  against the unfolded model.
 Writes benchmarks/results/model.json.
 
     .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]
@@ -32,10 +33,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
 
 from sp_drake.data.augment import augment  # noqa: E402
-from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig, cpu_has_bf16  # noqa: E402
+from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, cpu_has_bf16,  # noqa: E402
+                                           read_model_config)
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
 from sp_drake.perception.peak_regions import peak_regions  # noqa: E402
-from sp_drake.perception.placer import PEAK_FRACTION, SemanticPlacer  # noqa: E402
+from sp_drake.perception.placer import DEFAULT_MODEL, PEAK_FRACTION, SemanticPlacer  # noqa: E402
 from sp_drake.training import dice_loss  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
 
@@ -48,11 +50,12 @@ PLACER_FRAME, PLACER_ENCODER, PLACER_INPUT = (240, 320), "efficientnet-lite2", (
 WARMUP = 1
 
 
-def _model(size, bf16: bool, encoder: str = "resnet18") -> CLIPUNet:
+def _model(size, bf16: bool, encoder: str = "resnet18", decoder_scale: float = 0.0) -> CLIPUNet:
     """Random weights throughout (speed does not depend on them; no weights file read)."""
     torch.manual_seed(0)
     model = CLIPUNet(ModelConfig(encoder=encoder, text_encoder="learned", input_size=size,
-                                 clip_random_init=encoder == "clip-rn50"), pretrained=False)
+                                 clip_random_init=encoder == "clip-rn50",
+                                 decoder_scale=decoder_scale), pretrained=False)
     return model.to(memory_format=torch.channels_last) if bf16 else model
 
 
@@ -183,6 +186,11 @@ def peak_regions_seconds(frames: int) -> list[float]:
     return times[WARMUP:]
 
 
+def shipped_decoder_scale() -> float:
+    """The shipped model's decoder width: the placer rows time its architecture."""
+    return read_model_config(DEFAULT_MODEL)["model"]["decoder_scale"]
+
+
 def measure_placer(args, modes) -> list[dict]:
     """Folded and unfolded timed alternately per precision (the same load for both); the
     frames include the decoding into peak regions, which is also timed alone."""
@@ -190,17 +198,21 @@ def measure_placer(args, modes) -> list[dict]:
         print(f"encoder {PLACER_ENCODER} not available: placer rows skipped")
         return []
     rows = []
+    scale = shipped_decoder_scale()
     for mode in modes:
-        placer = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER), precision=mode)
-        unfolded = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER), precision=mode)
-        unfolded.model = _model(PLACER_INPUT, mode == "bf16", PLACER_ENCODER).eval().to(
+        placer = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
+                                precision=mode)
+        unfolded = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
+                                  precision=mode)
+        unfolded.model = _model(PLACER_INPUT, mode == "bf16", PLACER_ENCODER, scale).eval().to(
             unfolded.dtype)
         times = {"folded": [], "unfolded": []}
         for _ in range(max(1, args.frames // 4)):
             times["folded"] += placer_seconds(placer, 4)
             times["unfolded"] += placer_seconds(unfolded, 4)
         for kind, t in times.items():
-            row = {"encoder": PLACER_ENCODER, "frame": list(PLACER_FRAME),
+            row = {"encoder": PLACER_ENCODER, "decoder_scale": scale,
+                   "frame": list(PLACER_FRAME),
                    "input": list(PLACER_INPUT), "precision": mode, "batchnorm": kind,
                    "ms_per_frame": round(1e3 * statistics.median(t), 1)}
             rows.append(row)
