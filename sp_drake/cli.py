@@ -290,6 +290,17 @@ def _predict(args) -> int:
     return 0
 
 
+def _portable_source(source) -> str:
+    """Where a model was exported from, as the model may record it for anyone: relative to
+    the working folder when under it, else its last three parts (run, folder, checkpoint),
+    never a machine's absolute path."""
+    path = Path(source).absolute()
+    try:
+        return path.relative_to(Path.cwd()).as_posix()
+    except ValueError:
+        return Path(*path.parts[-3:]).as_posix()
+
+
 def _model_export(args) -> int:
     import torch
 
@@ -297,7 +308,7 @@ def _model_export(args) -> int:
 
     model, meta = read_model(args.source)
     extra = {k: v for k, v in meta.items() if k not in ("format", "version", "model")}
-    extra["exported_from"] = str(args.source)
+    extra["exported_from"] = _portable_source(args.source)
     dtype = {"float16": torch.float16, "bfloat16": torch.bfloat16,
              "float32": torch.float32}[args.dtype]
     path = write_model(args.out, model, extra=extra, dtype=dtype)

@@ -3,6 +3,7 @@
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -159,6 +160,8 @@ def test_train_then_predict_on_any_image(tiny_dataset, tmp_path, capsys):
     assert cv2.imread(str(out)).shape == (50, 70, 3)
     assert cv2.imread(str(tmp_path / "lamp_mask.png"), cv2.IMREAD_UNCHANGED).shape == (50, 70)
     assert main(["model", "export", str(run / "best"), "--out", str(tmp_path / "half")]) == 0
+    source = json.loads((tmp_path / "half" / "config.json").read_text())["exported_from"]
+    assert source.endswith("run/best") and not Path(source).is_absolute()
     half = np.load(tmp_path / "lamp_prob.npy")
     assert main(["predict", "--image", str(photo), "--object", "table lamp", "--out",
                  str(tmp_path / "half.png"), "--checkpoint", str(tmp_path / "half")]) == 0

@@ -20,11 +20,13 @@ from sp_drake.errors import SPError
 from sp_drake.esp.config import EspConfig
 from sp_drake.esp.diagram import EspDiagram, build_esp_diagram
 from sp_drake.esp.episodes import Episode, episode_scene
-from sp_drake.esp.judge import REST_SPEED, classify, is_success, measure_placement
+from sp_drake.esp.judge import (REST_SPEED, classify, is_success, measure_placement,
+                                region_kinds)
 from sp_drake.esp.meshcat_view import follow_robot, frame_house
 from sp_drake.esp.path_metrics import (inside_rooms, receptacle_labels, shortest_placement_path,
                                        spl)
 from sp_drake.esp.policy import PolicyMemory
+from sp_drake.perception.surface_oracle import placeable_kinds
 from sp_drake.sim.scene.scene_spec import scene_rooms
 
 logger = logging.getLogger(__name__)
@@ -61,6 +63,10 @@ class EpisodeResult:
     first_sight_time: float = -1.0  # s of simulated time at that frame
     coverage_curve: list = field(default_factory=list)  # [step, explored m^2] per frame
     place_point: list[float] | None = None
+    # The SP regions the robot could go to, in the order it tried them: their statistics,
+    # the receptacle kinds under them and whether one is valid (from the simulator), and
+    # which one it went to.
+    goal_candidates: list = field(default_factory=list)
     placement: dict | None = None
     events: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)  # wall seconds per component
@@ -166,12 +172,24 @@ def _simulate(episode: Episode, method, config: EspConfig, meshcat, run: Episode
     result.spl = spl(success, result.shortest_path, result.path_length)
     result.place_point = None if memory.place_point is None else [
         round(float(v), 4) for v in memory.place_point]
+    result.goal_candidates = _goal_candidates(episode.category, scene, memory, semantic_map.grid)
     result.placement = asdict(placement)
     result.events = [list(e) for e in memory.events]
     result.timings.update(render=frames.render_s, sp=frames.predict_s,
                           mapping=semantic_map.integrate_s, planning=memory.planning_s,
                           control=memory.control_s)
     run.memory, run.semantic_map = memory, semantic_map
+
+
+def _goal_candidates(category: str, scene, memory: PolicyMemory, grid) -> list[dict]:
+    valid_kinds = set(placeable_kinds(category))
+    out = []
+    for region, stats in zip(memory.candidates, memory.candidate_stats):
+        kinds = region_kinds(scene, grid.centres(np.argwhere(region)))
+        out.append({**stats, "kinds": sorted(kinds), "valid": bool(kinds & valid_kinds),
+                    "chosen": memory.goal_region is not None
+                    and bool(np.array_equal(memory.goal_region, region))})
+    return out
 
 
 def _status(esp: EspDiagram, context) -> PolicyMemory:

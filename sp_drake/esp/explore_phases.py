@@ -91,18 +91,18 @@ class ExploreAndNavigate:
         return None
 
     def _phase_select_goal(self, m, obs) -> None:
-        """The SP regions on the map, largest first; with none, those over the map's
-        fallback threshold: the likeliest places seen, where a robot that must place the
-        object goes rather than give up."""
+        """The SP regions on the map, best first by the map's `goal_order` (largest by
+        default); with none, those over the map's fallback threshold: the likeliest places
+        seen, where a robot that must place the object goes rather than give up."""
         min_height = None if self.floor_object else self.config.place.min_height
         config = obs.map.config
         for threshold in dict.fromkeys((config.sp_threshold, config.fallback_sp_threshold)):
             if threshold <= 0:
                 continue
-            instances = obs.map.sp_instances(min_height=min_height, threshold=threshold)
-            ids, counts = np.unique(instances[instances > 0], return_counts=True)
-            if len(ids):
-                m.candidates = [instances == i for i in ids[np.argsort(-counts)]]
+            ranked = obs.map.ranked_sp_instances(min_height=min_height, threshold=threshold)
+            if ranked:
+                m.candidates = [region for region, _ in ranked]
+                m.candidate_stats = [stats for _, stats in ranked]
                 m.goal_threshold = threshold
                 note = "" if threshold == config.sp_threshold else f"fallback at {threshold}"
                 return self._enter(m, obs, "plan_goal", note)

@@ -60,7 +60,8 @@ class PolicyMemory:
     goal_threshold: float = 0.5  # the SP probability the goal region's voxels are over
     goal_reach: float = 0.0  # m, how far from the goal region the goal poses may be
     goal_pose: np.ndarray | None = None
-    candidates: list = field(default_factory=list)  # other SP instances, largest first
+    candidates: list = field(default_factory=list)  # the SP instances, best first
+    candidate_stats: list = field(default_factory=list)  # their statistics (dicts), in order
     place_point: np.ndarray | None = None  # world (3,)
     sweep_top: float = 0.0  # m, tallest point seen between the robot and the place point
     overhang: float = math.inf  # m, lowest thing seen above the place point

@@ -20,6 +20,9 @@ from sp_drake.sim.render.cameras import Intrinsics
 from sp_drake.sim.truth.ground_truth import backproject, check_depth
 
 _EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
+# Ranking keys of an SP region's statistics (`SemanticMap.ranked_sp_instances`).
+GOAL_ORDERS = {"area": lambda s: s["cells"], "mass": lambda s: s["mass"],
+               "peak": lambda s: s["peak"]}
 
 
 @dataclass
@@ -40,6 +43,10 @@ class MapConfig:
     # place it saw instead: regions above this lower threshold (0: it gives up).
     fallback_sp_threshold: float = 0.25
     min_sp_cells: int = 5
+    # How SP regions are ranked as goals (see GOAL_ORDERS): by their map area, by their
+    # probability mass (the peak probability of each cell's column, summed) or by the
+    # highest probability in them.
+    goal_order: str = "area"
 
     def check(self) -> "MapConfig":
         positive = {"resolution": self.resolution, "size": self.size,
@@ -60,6 +67,9 @@ class MapConfig:
         if not 0 <= self.fallback_sp_threshold <= self.sp_threshold:
             raise ConfigError(f"map config fallback_sp_threshold={self.fallback_sp_threshold}"
                               f": expected 0..sp_threshold ({self.sp_threshold})")
+        if self.goal_order not in GOAL_ORDERS:
+            raise ConfigError(f"map config goal_order={self.goal_order!r}: expected one of "
+                              f"{', '.join(GOAL_ORDERS)}")
         return self
 
     @property
@@ -251,6 +261,32 @@ class SemanticMap:
         renumber = np.zeros(count + 1, dtype=np.int32)
         renumber[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
         return renumber[labels]
+
+    def sp_peak_map(self, min_height: float | None = None) -> np.ndarray:
+        """2D float32 map of the highest SP probability seen in each cell's column (from the
+        first layer at or above `min_height`)."""
+        return self.sp_peak[:, :, self._first_level(min_height):].max(axis=2).astype(np.float32)
+
+    def ranked_sp_instances(self, min_height: float | None = None,
+                            threshold: float | None = None) -> list[tuple[np.ndarray, dict]]:
+        """The SP regions of `sp_instances` as (bool cell mask, statistics), best first by
+        the map's `goal_order`. Statistics: `cells` (map area in cells), `mass` (the column
+        peaks of its cells summed), `peak` (its highest probability), `centre_xy`."""
+        instances = self.sp_instances(min_height, threshold)
+        ids = np.arange(1, int(instances.max()) + 1)
+        if not len(ids):
+            return []
+        peaks = self.sp_peak_map(min_height)
+        cells = ndimage.sum_labels(np.ones_like(peaks), instances, ids)
+        mass = ndimage.sum_labels(peaks, instances, ids)
+        peak = ndimage.maximum(peaks, instances, ids)
+        centres = ndimage.center_of_mass(np.ones_like(peaks), instances, ids)
+        stats = [{"cells": int(c), "mass": round(float(w), 3), "peak": round(float(p), 3),
+                  "centre_xy": [round(float(v), 3) for v in self.grid.centres(np.array(ij))]}
+                 for c, w, p, ij in zip(cells, mass, peak, centres)]
+        key = GOAL_ORDERS[self.config.goal_order]
+        order = np.argsort(-np.array([key(s) for s in stats], dtype=np.float64))
+        return [(instances == ids[k], stats[k]) for k in order]
 
     def largest_sp_instance(self, min_height: float | None = None) -> np.ndarray | None:
         """The SP region with the largest map area, or None."""

@@ -33,6 +33,9 @@ def test_oracle_episode_in_a_tiny_room_succeeds(tiny_room, tmp_path):
     assert "table_1" in record["placement"]["supports"]
     assert abs(record["placement"]["position"][2] - 0.75) < 0.03  # resting on the top
     assert record["steps"] > 10 and record["path_length"] > 0.1
+    chosen = [c for c in record["goal_candidates"] if c["chosen"]]
+    assert len(chosen) == 1 and chosen[0]["valid"] and chosen[0]["kinds"] == ["table"]
+    assert chosen[0]["cells"] >= 5 and 0.5 < chosen[0]["peak"] <= 1.0
     assert json.loads(result_path(tmp_path, "oracle", "tiny-vase").read_text()) == record
     assert (tmp_path / "maps" / "oracle" / "tiny-vase.png").stat().st_size > 1000
     summary, table = write_summary(tmp_path)
