@@ -1,6 +1,7 @@
 """Top-down maps an eSP agent accumulates from head-camera frames: a 3D SP voxel grid of
 the highest SP probability seen in each voxel (thresholded and summed over height into the
-2D SP map), obstacle hits and explored cells.
+2D SP map) and of the mean probability over every point seen in it (how consistently the
+views marked it), obstacle hits and explored cells.
 
 Depth is float metres with `inf` for no return (as the renderer gives it). The map is a
 plain object of numpy arrays so that Drake abstract state can clone it (`copy`).
@@ -21,8 +22,8 @@ from sp_drake.sim.truth.ground_truth import backproject, check_depth
 
 _EIGHT_CONNECTED = np.ones((3, 3), dtype=bool)
 # Ranking keys of an SP region's statistics (`SemanticMap.ranked_sp_instances`).
-GOAL_ORDERS = {"area": lambda s: s["cells"], "mass": lambda s: s["mass"],
-               "peak": lambda s: s["peak"]}
+GOAL_ORDERS = {"area": lambda s: s["cells"], "consistency": lambda s: s["consistency"],
+               "evidence": lambda s: s["evidence"]}
 
 
 @dataclass
@@ -43,9 +44,9 @@ class MapConfig:
     # place it saw instead: regions above this lower threshold (0: it gives up).
     fallback_sp_threshold: float = 0.25
     min_sp_cells: int = 5
-    # How SP regions are ranked as goals (see GOAL_ORDERS): by their map area, by their
-    # probability mass (the peak probability of each cell's column, summed) or by the
-    # highest probability in them.
+    # How SP regions are ranked as goals (see GOAL_ORDERS): by their map area, by how
+    # consistently the views that saw them marked them (`consistency`), or by both (their
+    # area weighted by it: `evidence`).
     goal_order: str = "area"
 
     def check(self) -> "MapConfig":
@@ -92,9 +93,9 @@ def _accumulate(counts: np.ndarray, flat_index: np.ndarray) -> None:
 
 
 class SemanticMap:
-    """The agent's maps on `grid`: the peak SP probability per voxel (rows, cols, levels;
-    float16), obstacle hit counts and explored cells, updated frame by frame with
-    `integrate`."""
+    """The agent's maps on `grid`: the peak and the mean SP probability per voxel (rows,
+    cols, levels; float16) with the number of points seen in it, obstacle hit counts and
+    explored cells, updated frame by frame with `integrate`."""
 
     def __init__(self, grid: GridSpec, config: MapConfig | None = None):
         config = (config or MapConfig()).check()
@@ -105,6 +106,8 @@ class SemanticMap:
         self.config = config
         rows, cols = grid.shape
         self.sp_peak = np.zeros((rows, cols, config.levels), dtype=np.float16)
+        self.sp_mean = np.zeros((rows, cols, config.levels), dtype=np.float16)
+        self.sp_seen = np.zeros((rows, cols, config.levels), dtype=np.uint16)
         self.obstacle_hits = np.zeros((rows, cols), dtype=np.int32)
         self.explored_cells = np.zeros((rows, cols), dtype=bool)
         self.last_frame = -1  # index of the last SP frame folded in (see SPMapping)
@@ -142,8 +145,7 @@ class SemanticMap:
         cells = self.grid.cells(points[:, :2])
         on_grid = self.grid.inside(cells)
         points, prob, cells = points[on_grid], prob[on_grid], cells[on_grid]
-        some = prob > 0
-        self._add_sp(points[some], cells[some], prob[some])
+        self._add_sp(points, cells, prob)
         self._add_obstacles(points, cells)
         self._carve(eye, points, cells)
 
@@ -151,15 +153,22 @@ class SemanticMap:
         return cells[:, 0] * self.grid.shape[1] + cells[:, 1]
 
     def _add_sp(self, points: np.ndarray, cells: np.ndarray, prob: np.ndarray) -> None:
-        """Raise each voxel's peak to the highest probability of the points in it; points
-        just below the floor (noise) go to layer 0."""
+        """Raise each voxel's peak to the highest probability of the points in it and fold
+        them into its mean; points just below the floor (noise) go to layer 0."""
         vh = self.config.voxel_height
         z = points[:, 2]
         ok = (z >= -vh) & (z < self.config.levels * vh)
         level = np.floor(np.maximum(z[ok], 0.0) / vh).astype(np.int64)
-        np.maximum.at(self.sp_peak.reshape(-1),
-                      self._flat(cells[ok]) * self.config.levels + level,
-                      prob[ok].astype(np.float16))
+        voxel = self._flat(cells[ok]) * self.config.levels + level
+        prob = prob[ok]
+        some = prob > 0
+        np.maximum.at(self.sp_peak.reshape(-1), voxel[some], prob[some].astype(np.float16))
+        index, inverse, hits = np.unique(voxel, return_inverse=True, return_counts=True)
+        seen = self.sp_seen.reshape(-1)[index].astype(np.float64)
+        total = self.sp_mean.reshape(-1)[index] * seen + np.bincount(inverse, weights=prob)
+        seen += hits
+        self.sp_mean.reshape(-1)[index] = (total / seen).astype(np.float16)
+        self.sp_seen.reshape(-1)[index] = np.minimum(seen, np.iinfo(np.uint16).max)
 
     def _add_obstacles(self, points: np.ndarray, cells: np.ndarray) -> None:
         z = points[:, 2]
@@ -262,28 +271,36 @@ class SemanticMap:
         renumber[keep] = np.arange(1, int(keep.sum()) + 1, dtype=np.int32)
         return renumber[labels]
 
-    def sp_peak_map(self, min_height: float | None = None) -> np.ndarray:
-        """2D float32 map of the highest SP probability seen in each cell's column (from the
-        first layer at or above `min_height`)."""
-        return self.sp_peak[:, :, self._first_level(min_height):].max(axis=2).astype(np.float32)
+    def sp_consistency_map(self, min_height: float | None = None,
+                           threshold: float | None = None) -> np.ndarray:
+        """2D float32 map: over each cell's SP voxels (as `sp_map` counts them), the highest
+        mean probability, i.e. the share of the views that saw it that marked it; 0 where
+        the column has no SP voxel."""
+        first = self._first_level(min_height)
+        means = np.where(self._sp_voxels(min_height, threshold), self.sp_mean[:, :, first:], 0)
+        return means.max(axis=2).astype(np.float32)
 
     def ranked_sp_instances(self, min_height: float | None = None,
                             threshold: float | None = None) -> list[tuple[np.ndarray, dict]]:
         """The SP regions of `sp_instances` as (bool cell mask, statistics), best first by
-        the map's `goal_order`. Statistics: `cells` (map area in cells), `mass` (the column
-        peaks of its cells summed), `peak` (its highest probability), `centre_xy`."""
+        the map's `goal_order`. Statistics: `cells` (map area in cells), `peak` (its
+        highest probability), `consistency` (the mean over its cells of
+        `sp_consistency_map`), `evidence` (their sum), `centre_xy`."""
         instances = self.sp_instances(min_height, threshold)
         ids = np.arange(1, int(instances.max()) + 1)
         if not len(ids):
             return []
-        peaks = self.sp_peak_map(min_height)
+        first = self._first_level(min_height)
+        peaks = self.sp_peak[:, :, first:].max(axis=2).astype(np.float32)
+        support = self.sp_consistency_map(min_height, threshold)
         cells = ndimage.sum_labels(np.ones_like(peaks), instances, ids)
-        mass = ndimage.sum_labels(peaks, instances, ids)
+        evidence = ndimage.sum_labels(support, instances, ids)
         peak = ndimage.maximum(peaks, instances, ids)
         centres = ndimage.center_of_mass(np.ones_like(peaks), instances, ids)
-        stats = [{"cells": int(c), "mass": round(float(w), 3), "peak": round(float(p), 3),
+        stats = [{"cells": int(c), "peak": round(float(p), 3),
+                  "consistency": round(float(e / c), 3), "evidence": round(float(e), 3),
                   "centre_xy": [round(float(v), 3) for v in self.grid.centres(np.array(ij))]}
-                 for c, w, p, ij in zip(cells, mass, peak, centres)]
+                 for c, e, p, ij in zip(cells, evidence, peak, centres)]
         key = GOAL_ORDERS[self.config.goal_order]
         order = np.argsort(-np.array([key(s) for s in stats], dtype=np.float64))
         return [(instances == ids[k], stats[k]) for k in order]

@@ -151,26 +151,30 @@ def test_the_map_keeps_each_voxels_peak_probability_for_a_lower_threshold():
     assert len(m.sp_points(weak, min_height=0.1, threshold=0.25)) == 0
 
 
-def test_goal_order_ranks_regions_by_area_mass_or_peak():
+def test_goal_order_ranks_regions_by_area_or_by_how_consistently_views_marked_them():
     X_WC = _looking_down(2.0)  # 1 cm per pixel on the floor
     depth = np.full((K.height, K.width), 2.0, np.float32)
-    sp = np.zeros(depth.shape, np.float32)
-    sp[20:60, 20:60] = 0.95  # small and sure, around (-1.2, 0.8)
-    sp[100:200, 200:300] = 0.55  # large and doubtful, around (0.9, -0.3)
+    both = np.zeros(depth.shape, np.float32)
+    both[20:60, 20:60] = 0.9  # small, marked by both views, around (-1.2, 0.8)
+    first = both.copy()
+    first[100:200, 200:300] = 0.9  # large, marked by the first view only, around (0.9, -0.3)
     small, large = tuple(GRID.cells([-1.2, 0.8])), tuple(GRID.cells([0.9, -0.3]))
-    firsts = {}
-    for order in ("area", "mass", "peak"):
+    best = {}
+    for order in ("area", "consistency", "evidence"):
         m = SemanticMap(GRID, MapConfig(goal_order=order))
-        m.integrate(depth, sp, K, X_WC)
+        m.integrate(depth, first, K, X_WC)
+        m.integrate(depth, both, K, X_WC)
         ranked = m.ranked_sp_instances()
         assert len(ranked) == 2
-        firsts[order] = ranked[0]
-    assert firsts["area"][0][large] and firsts["mass"][0][large]
-    assert firsts["peak"][0][small] and not firsts["peak"][0][large]
-    stats = firsts["area"][1]
-    assert 300 < stats["cells"] < 500
-    assert stats["mass"] == pytest.approx(0.55 * stats["cells"], rel=0.01)
-    assert stats["peak"] == pytest.approx(0.55, abs=0.01)
+        best[order] = ranked[0]
+    assert best["area"][0][large] and not best["area"][0][small]
+    assert best["consistency"][0][small] and not best["consistency"][0][large]
+    assert best["evidence"][0][large]  # 400 cells at 0.45 outweigh 64 at 0.9
+    stats = best["area"][1]
+    assert 300 < stats["cells"] < 500 and stats["peak"] == pytest.approx(0.9, abs=0.01)
+    assert stats["consistency"] == pytest.approx(0.45, abs=0.03)  # 0.9 in one view of two
+    assert stats["evidence"] == pytest.approx(stats["consistency"] * stats["cells"], rel=0.01)
+    assert best["consistency"][1]["consistency"] > 0.75  # its edge cells are partly off it
     assert np.allclose(stats["centre_xy"], [0.9, -0.3], atol=0.1)
     with pytest.raises(ConfigError, match="goal_order"):
         MapConfig(goal_order="nearest").check()
