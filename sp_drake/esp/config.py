@@ -75,6 +75,10 @@ class EspConfig:
     navigation_margin: float = 0.2  # m from the SP region to the robot's footprint
     # m: a region no pose within navigation_margin reaches is tried again from this far
     navigation_far_margin: float = 0.5
+    # m the base backs away (or drives ahead where the map shows the back occupied) when it
+    # is stuck while exploring or navigating, before it plans again: a base wedged against
+    # furniture cannot turn where it stands (0: plan again from where it is)
+    back_off: float = 0.25
     map: MapConfig = field(default_factory=MapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -94,6 +98,7 @@ class EspConfig:
                ">= 0 m")
         expect(self.navigation_far_margin >= self.navigation_margin, "navigation_far_margin",
                self.navigation_far_margin, f">= navigation_margin ({self.navigation_margin})")
+        expect(self.back_off >= 0, "back_off", self.back_off, ">= 0 m")
         self.map.check()
         self.planner.check()
         self.follower.check()

@@ -1,5 +1,5 @@
 """Exploration and navigation phases of the eSP policy: a panoramic turn, frontiers
-with head sweeps, then the largest SP instance on the map, reached with the OMPL planner
+with head sweeps, then the best SP instance on the map, reached with the OMPL planner
 and the differential-drive follower (replanning when the map shows the path blocked)."""
 
 import math
@@ -47,7 +47,7 @@ class ExploreAndNavigate:
             if goal is None:
                 return self._enter(m, obs, "select_goal", "no frontier left")
             return
-        if m.follower is not None and self._path_blocked(m, obs):
+        if m.follower is not None and not m.backing_off and self._path_blocked(m, obs):
             m.follower = None  # the map grew across the path: choose again
             m.events.append((round(obs.t, 2), "replan", "frontier path blocked"))
             return
@@ -91,9 +91,10 @@ class ExploreAndNavigate:
         return None
 
     def _phase_select_goal(self, m, obs) -> None:
-        """The SP regions on the map, best first by the map's `goal_order` (largest by
-        default); with none, those over the map's fallback threshold: the likeliest places
-        seen, where a robot that must place the object goes rather than give up."""
+        """The SP regions on the map, best first by the map's `goal_order` (by default their
+        area weighted by how consistently the views marked them); with none, those over
+        the map's fallback threshold: the likeliest places seen, where a robot that must
+        place the object goes rather than give up."""
         min_height = None if self.floor_object else self.config.place.min_height
         config = obs.map.config
         for threshold in dict.fromkeys((config.sp_threshold, config.fallback_sp_threshold)):
@@ -109,7 +110,7 @@ class ExploreAndNavigate:
         self._fail(m, obs, "wrong_sp", "no_sp: the SP map is empty after exploring")
 
     def _phase_plan_goal(self, m, obs) -> None:
-        """A path to a pose within the navigation margin of an SP region, largest first;
+        """A path to a pose within the navigation margin of an SP region, best first;
         with none, within the far margin (the arm then reaches in, pulling the point in
         along the surface when its middle is too far)."""
         valid = self._valid(obs.map)
@@ -129,7 +130,7 @@ class ExploreAndNavigate:
         self._fail(m, obs, "navigation", "no_path: no SP instance can be reached")
 
     def _phase_navigate(self, m, obs) -> None:
-        if m.follower is not None and self._path_blocked(m, obs):
+        if m.follower is not None and not m.backing_off and self._path_blocked(m, obs):
             m.follower = None
         if m.follower is None:
             m.replans += 1
@@ -204,15 +205,40 @@ class ExploreAndNavigate:
             return True
         if m.follower.stuck or overran:
             m.base_hold = tuple(map(float, obs.base))
-            if m.phase == "navigate":
-                m.follower = None  # replan from here
+            if m.phase not in ("navigate", "explore", "panorama"):
+                self._fail(m, obs, "place" if m.phase.startswith("place") else "navigation",
+                           "base_stuck")
                 return False
-            if m.phase in ("explore", "panorama"):
-                m.follower, m.frontier_fails = None, m.frontier_fails + 1
+            if m.phase != "navigate" and not m.backing_off:
+                m.frontier_fails += 1
+            if not m.backing_off and self.config.back_off > 0:
+                self._back_off(m, obs)
                 return False
-            self._fail(m, obs, "place" if m.phase.startswith("place") else "navigation",
-                       "base_stuck")
+            m.follower, m.backing_off = None, False  # plan again (or choose) from here
             return False
         if m.follower.done:
             m.follower, m.base_hold = None, tuple(m.base_command.q)
+            if m.backing_off:
+                m.backing_off = False
+                return False  # out of where it stuck: plan again (or choose) from here
         return True
+
+    def _back_off(self, m, obs) -> None:
+        """Drive straight back by `back_off` (ahead instead where the map shows more
+        obstacle cells behind than ahead) to get out of where the base stuck."""
+        distance = self.config.back_off
+        heading = np.array([math.cos(obs.base[2]), math.sin(obs.base[2])])
+        reach = distance + self.config.planner.robot_radius
+        steps = np.linspace(0.05, reach, max(2, int(reach / 0.05)))
+
+        def blocked(sign: float) -> int:
+            cells = obs.map.grid.cells(obs.base[:2] + sign * steps[:, None] * heading)
+            cells = cells[obs.map.grid.inside(cells)]
+            return int(obs.map.occupied()[cells[:, 0], cells[:, 1]].sum())
+
+        sign = 1.0 if blocked(-1.0) > blocked(1.0) else -1.0
+        start_follower(m, DiffDriveFollower.drive_forward(obs.base, sign * distance,
+                                                          self.config.follower))
+        m.backing_off = True
+        m.events.append((round(obs.t, 2), "base_stuck",
+                         f"{m.phase}: {'ahead' if sign > 0 else 'back'} {distance:.2f} m"))

@@ -47,7 +47,7 @@ class MapConfig:
     # How SP regions are ranked as goals (see GOAL_ORDERS): by their map area, by how
     # consistently the views that saw them marked them (`consistency`), or by both (their
     # area weighted by it: `evidence`).
-    goal_order: str = "area"
+    goal_order: str = "evidence"
 
     def check(self) -> "MapConfig":
         positive = {"resolution": self.resolution, "size": self.size,

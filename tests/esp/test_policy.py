@@ -29,7 +29,7 @@ def station():
         stretch=StretchConfig(initial_positions=start_positions(START))))
 
 
-def _run(station, frame: SPFrame, seconds: float):
+def _run(station, frame: SPFrame, seconds: float, semantic_map: SemanticMap | None = None):
     config = EspConfig()
     policy = EspPolicy(plant=station.plant, stretch=station.stretch, category="vase",
                        hang=station.carried.hang, object_height=0.25,
@@ -40,7 +40,7 @@ def _run(station, frame: SPFrame, seconds: float):
     policy.GetInputPort("stretch_state").FixValue(context, state)
     policy.GetInputPort("sp_frame").FixValue(context, AbstractValue.Make(frame))
     policy.GetInputPort("map").FixValue(context, AbstractValue.Make(
-        SemanticMap.centred(START[:2], config.map)))
+        semantic_map or SemanticMap.centred(START[:2], config.map)))
     policy.set_initial_command(context, start_positions(START))
     Simulator(policy, context).AdvanceTo(seconds)
     return policy, context
@@ -61,6 +61,30 @@ def test_the_episode_opens_with_a_turn_in_place(station):
     assert v[index["joint_base_theta"]] > 0
     assert q[index["joint_lift"]] == pytest.approx(0.85, abs=0.01)  # carrying the object
     assert policy.GetOutputPort("release").Eval(context)[0] == 0.0
+
+
+@pytest.mark.parametrize("wall_behind", [False, True])
+def test_a_stuck_base_backs_off_before_it_goes_on(station, wall_behind):
+    """The state input never changes, so the first turn sticks: the base then drives
+    straight back, or ahead where the map shows obstacles behind it."""
+    semantic_map = SemanticMap.centred(START[:2], EspConfig().map)
+    if wall_behind:
+        behind = np.array(START[:2]) - 0.4 * np.array([np.cos(START[2]), np.sin(START[2])])
+        i, j = semantic_map.grid.cells(behind[None])[0]
+        semantic_map.obstacle_hits[i - 2:i + 3, j - 2:j + 3] = 10
+    policy, context = _run(station, SPFrame(), 2.6, semantic_map)
+    memory = policy.GetOutputPort("status").Eval(context)
+    stuck = [e for e in memory.events if e[1] == "base_stuck"]
+    assert memory.backing_off and memory.phase == "panorama" and not memory.done
+    assert stuck == [stuck[0]] and stuck[0][2] == ("panorama: ahead 0.25 m" if wall_behind
+                                                  else "panorama: back 0.25 m")
+    desired = policy.GetOutputPort("desired_state").Eval(context)
+    names = station.stretch.actuated_joints
+    v = desired[len(names):]
+    index = {n: i for i, n in enumerate(names)}
+    along = (v[index["joint_base_x"]] * np.cos(START[2])
+             + v[index["joint_base_y"]] * np.sin(START[2]))
+    assert (along > 0) if wall_behind else (along < 0)
 
 
 def test_an_unusable_frame_ends_the_episode_as_a_perception_failure(station):
