@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from sp_drake.perception.semantic_map import SemanticMap
-from sp_drake.planning.base_controller import DiffDriveFollower
+from sp_drake.planning.base_controller import DiffDriveFollower, wrap
 from sp_drake.planning.base_planner import START_SNAP_DISTANCE, goal_poses, inflate, plan_path
 from sp_drake.planning.frontiers import (choose_frontier, frontier_clusters, frontier_mask,
                                          goal_near_frontier)
@@ -209,36 +209,60 @@ class ExploreAndNavigate:
                 self._fail(m, obs, "place" if m.phase.startswith("place") else "navigation",
                            "base_stuck")
                 return False
-            if m.phase != "navigate" and not m.backing_off:
-                m.frontier_fails += 1
-            if not m.backing_off and self.config.back_off > 0:
-                self._back_off(m, obs)
+            if m.backing_off and m.back_off_drive:  # it could not turn back: drive anyway
+                self._back_off_drive(m, obs)
                 return False
+            if not m.backing_off:
+                if m.phase != "navigate":
+                    m.frontier_fails += 1
+                if self.config.back_off > 0:
+                    self._back_off(m, obs)
+                    return False
             m.follower, m.backing_off = None, False  # plan again (or choose) from here
             return False
         if m.follower.done:
             m.follower, m.base_hold = None, tuple(m.base_command.q)
             if m.backing_off:
-                m.backing_off = False
-                return False  # out of where it stuck: plan again (or choose) from here
+                if m.back_off_drive:
+                    self._back_off_drive(m, obs)
+                else:
+                    m.backing_off = False  # out of where it stuck: plan again from here
+                return False
         return True
 
     def _back_off(self, m, obs) -> None:
-        """Drive straight back by `back_off` (ahead instead where the map shows more
-        obstacle cells behind than ahead) to get out of where the base stuck."""
+        """Retrace the way the base came by `back_off`: turn back to the line it arrived
+        along, then drive back down it (that floor was free a moment ago; a base that
+        turned in a doorway and stuck cannot drive along its new heading). With no such
+        line yet, drive straight back, or ahead where the map shows more obstacles behind."""
         distance = self.config.back_off
-        heading = np.array([math.cos(obs.base[2]), math.sin(obs.base[2])])
-        reach = distance + self.config.planner.robot_radius
-        steps = np.linspace(0.05, reach, max(2, int(reach / 0.05)))
+        here = np.asarray(obs.base[:2])
+        came = next((p[1:3] for p in reversed(m.trace)
+                     if np.hypot(p[1] - here[0], p[2] - here[1]) >= distance), None)
+        if came is not None:
+            travel = math.atan2(here[1] - came[1], here[0] - came[0])
+            forwards = abs(wrap(travel - obs.base[2])) <= math.pi / 2
+            heading = travel if forwards else wrap(travel + math.pi)
+            start_follower(m, DiffDriveFollower.turn_to(obs.base, heading, self.config.follower))
+            m.back_off_drive = -distance if forwards else distance
+            how = "retracing"
+        else:
+            heading = np.array([math.cos(obs.base[2]), math.sin(obs.base[2])])
+            reach = distance + self.config.planner.robot_radius
+            steps = np.linspace(0.05, reach, max(2, int(reach / 0.05)))
 
-        def blocked(sign: float) -> int:
-            cells = obs.map.grid.cells(obs.base[:2] + sign * steps[:, None] * heading)
-            cells = cells[obs.map.grid.inside(cells)]
-            return int(obs.map.occupied()[cells[:, 0], cells[:, 1]].sum())
+            def blocked(sign: float) -> int:
+                cells = obs.map.grid.cells(here + sign * steps[:, None] * heading)
+                cells = cells[obs.map.grid.inside(cells)]
+                return int(obs.map.occupied()[cells[:, 0], cells[:, 1]].sum())
 
-        sign = 1.0 if blocked(-1.0) > blocked(1.0) else -1.0
-        start_follower(m, DiffDriveFollower.drive_forward(obs.base, sign * distance,
-                                                          self.config.follower))
+            m.back_off_drive = distance if blocked(-1.0) > blocked(1.0) else -distance
+            how = "ahead" if m.back_off_drive > 0 else "back"
+            self._back_off_drive(m, obs)
         m.backing_off = True
-        m.events.append((round(obs.t, 2), "base_stuck",
-                         f"{m.phase}: {'ahead' if sign > 0 else 'back'} {distance:.2f} m"))
+        m.events.append((round(obs.t, 2), "base_stuck", f"{m.phase}: {how} {distance:.2f} m"))
+
+    def _back_off_drive(self, m, obs) -> None:
+        start_follower(m, DiffDriveFollower.drive_forward(obs.base, m.back_off_drive,
+                                                          self.config.follower))
+        m.back_off_drive = 0.0

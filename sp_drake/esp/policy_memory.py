@@ -55,6 +55,7 @@ class PolicyMemory:
     failed_frontiers: list = field(default_factory=list)  # (x, y) of those not reachable
     replans: int = 0
     backing_off: bool = False  # the follower is backing the base out of where it stuck
+    back_off_drive: float = 0.0  # m still to drive (signed) once it has turned back
     last_plan_failure: str = ""  # the planner's reason, the last time it found no path
     turns: int = 0
     goal_region: np.ndarray | None = None  # map cells of the chosen SP instance

@@ -10,6 +10,7 @@ from pydrake.systems.analysis import Simulator
 from sp_drake.esp.config import EspConfig
 from sp_drake.esp.diagram import start_positions
 from sp_drake.esp.policy import EspPolicy
+from sp_drake.esp.policy_memory import Observation, PolicyMemory
 from sp_drake.perception.semantic_map import SemanticMap
 from sp_drake.perception.sp_system import SPFrame
 from sp_drake.sim.robot.carried_object import CarriedObjectSpec
@@ -85,6 +86,23 @@ def test_a_stuck_base_backs_off_before_it_goes_on(station, wall_behind):
     along = (v[index["joint_base_x"]] * np.cos(START[2])
              + v[index["joint_base_y"]] * np.sin(START[2]))
     assert (along > 0) if wall_behind else (along < 0)
+
+
+def test_a_base_stuck_after_driving_turns_back_to_the_line_it_came_along(station):
+    """It drove 0.5 m along +x, then stuck turning: it turns back to heading 0 and will
+    drive back down that line, not along the heading it stuck at."""
+    policy = EspPolicy(plant=station.plant, stretch=station.stretch, category="vase",
+                       hang=station.carried.hang, object_height=0.25, object_radius=0.06,
+                       config=EspConfig())
+    memory = PolicyMemory(phase="navigate",
+                          trace=[(0.0, 2.0, 1.5, 0.0), (1.0, 2.5, 1.5, 0.0)])
+    obs = Observation(t=2.0, heading=1.2, base=np.array([2.5, 1.5, 1.2]), arm=np.zeros(4),
+                      arm_v=np.zeros(4), frame=SPFrame(),
+                      map=SemanticMap.centred(START[:2], EspConfig().map))
+    policy._back_off(memory, obs)
+    assert memory.backing_off and memory.back_off_drive == pytest.approx(-0.25)
+    assert memory.events[-1][1:] == ("base_stuck", "navigate: retracing 0.25 m")
+    assert memory.follower.remaining()[-1] == pytest.approx([2.5, 1.5, 0.0])
 
 
 def test_an_unusable_frame_ends_the_episode_as_a_perception_failure(station):
