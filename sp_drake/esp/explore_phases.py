@@ -17,6 +17,10 @@ from sp_drake.esp.policy_memory import start_follower
 # the inflated fringe of an obstacle (the planner starts from the nearest valid cell)
 BLOCK_CHECK_SKIP = START_SNAP_DISTANCE + 0.05
 FAILED_FRONTIER_RADIUS = 0.5  # m: frontiers this close to one that failed are skipped
+# On the way to the goal: replans of a path the map showed blocked (obstacles only add up,
+# so these end; the cap is a safety net), and times the base may stick and back out.
+MAX_REPLANS = 20
+MAX_STUCK = 3
 
 
 class ExploreAndNavigate:
@@ -130,12 +134,18 @@ class ExploreAndNavigate:
         self._fail(m, obs, "navigation", "no_path: no SP instance can be reached")
 
     def _phase_navigate(self, m, obs) -> None:
+        """Follow the path to the goal, planning again when the growing map shows it
+        blocked (the planner takes unexplored cells as free, so a long path through rooms
+        not yet seen is often blocked several times) or after backing out of where the base
+        stuck."""
         if m.follower is not None and not m.backing_off and self._path_blocked(m, obs):
-            m.follower = None
+            m.follower, m.replans = None, m.replans + 1
+            if m.replans > MAX_REPLANS:
+                return self._fail(m, obs, "navigation", f"blocked: replanned {MAX_REPLANS} times")
+            m.events.append((round(obs.t, 2), "replan", "goal path blocked"))
         if m.follower is None:
-            m.replans += 1
-            if m.replans > 3:
-                return self._fail(m, obs, "navigation", "blocked: replanned 3 times")
+            if m.stuck_count > MAX_STUCK:
+                return self._fail(m, obs, "navigation", f"stuck {MAX_STUCK + 1} times on the way")
             valid = self._valid(obs.map)
             goals = goal_poses(m.goal_region, valid, obs.map.grid, max_distance=m.goal_reach,
                                robot_xy=obs.base[:2])
@@ -213,7 +223,9 @@ class ExploreAndNavigate:
                 self._back_off_drive(m, obs)
                 return False
             if not m.backing_off:
-                if m.phase != "navigate":
+                if m.phase == "navigate":
+                    m.stuck_count += 1
+                else:
                     m.frontier_fails += 1
                 if self.config.back_off > 0:
                     self._back_off(m, obs)

@@ -53,7 +53,8 @@ class PolicyMemory:
     frontier_fails: int = 0  # failed tries since a frontier was last reached
     frontiers: list = field(default_factory=list)  # (x, y) of each frontier driven to
     failed_frontiers: list = field(default_factory=list)  # (x, y) of those not reachable
-    replans: int = 0
+    replans: int = 0  # paths to the goal planned again because the map showed them blocked
+    stuck_count: int = 0  # times the base stuck on the way to the goal
     backing_off: bool = False  # the follower is backing the base out of where it stuck
     back_off_drive: float = 0.0  # m still to drive (signed) once it has turned back
     last_plan_failure: str = ""  # the planner's reason, the last time it found no path

@@ -9,6 +9,7 @@ from pydrake.systems.analysis import Simulator
 
 from sp_drake.esp.config import EspConfig
 from sp_drake.esp.diagram import start_positions
+from sp_drake.esp.explore_phases import MAX_REPLANS
 from sp_drake.esp.policy import EspPolicy
 from sp_drake.esp.policy_memory import Observation, PolicyMemory
 from sp_drake.perception.semantic_map import SemanticMap
@@ -103,6 +104,37 @@ def test_a_base_stuck_after_driving_turns_back_to_the_line_it_came_along(station
     assert memory.backing_off and memory.back_off_drive == pytest.approx(-0.25)
     assert memory.events[-1][1:] == ("base_stuck", "navigate: retracing 0.25 m")
     assert memory.follower.remaining()[-1] == pytest.approx([2.5, 1.5, 0.0])
+
+
+def test_a_goal_path_the_map_shows_blocked_is_planned_again_up_to_the_cap(station):
+    policy = EspPolicy(plant=station.plant, stretch=station.stretch, category="vase",
+                       hang=station.carried.hang, object_height=0.25, object_radius=0.06,
+                       config=EspConfig())
+    semantic_map = SemanticMap.centred(START[:2], EspConfig().map)
+    grid = semantic_map.grid
+    goal = np.zeros(grid.shape, bool)
+    i, j = grid.cells(np.array([[START[0] + 2.5, START[1]]]))[0]
+    goal[i - 2:i + 3, j - 2:j + 3] = True
+    memory = PolicyMemory(phase="navigate", goal_region=goal, goal_reach=0.48)
+    base = np.array(START)
+    obs = Observation(t=1.0, heading=START[2], base=base, arm=np.zeros(4), arm_v=np.zeros(4),
+                      frame=SPFrame(), map=semantic_map)
+    policy._phase_navigate(memory, obs)  # no follower yet: plans straight there
+    assert memory.follower is not None and memory.replans == 0
+    wall = grid.cells(np.array([[START[0] + 1.2, START[1]]]))[0]
+    semantic_map.obstacle_hits[wall[0] - 6:wall[0] + 7, wall[1]:wall[1] + 2] = 10
+    semantic_map.last_frame += 1
+    policy._phase_navigate(memory, obs)  # blocked: dropped, and planned again at once
+    policy._phase_navigate(memory, obs)
+    assert memory.replans == 1 and not memory.done and memory.follower is not None
+    assert memory.events[-1][1:] == ("replan", "goal path blocked")
+    assert not policy._path_blocked(memory, obs)  # the new path goes round the wall
+    memory.replans = MAX_REPLANS
+    semantic_map.obstacle_hits[wall[0] - 30:wall[0] + 31, wall[1]:wall[1] + 2] = 10
+    semantic_map.last_frame += 1
+    policy._phase_navigate(memory, obs)
+    assert memory.done and memory.failure == "navigation"
+    assert memory.reason == f"blocked: replanned {MAX_REPLANS} times"
 
 
 def test_an_unusable_frame_ends_the_episode_as_a_perception_failure(station):
