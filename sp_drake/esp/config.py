@@ -79,6 +79,10 @@ class EspConfig:
     # is stuck while exploring or navigating, before it plans again: a base wedged against
     # furniture cannot turn where it stands (0: plan again from where it is)
     back_off: float = 0.25
+    # SP regions the robot goes to in turn, best first: when it cannot reach one or cannot
+    # place there (before letting go), it folds the arm and takes the next region on the
+    # map (1: the episode fails at the first)
+    max_goals: int = 3
     map: MapConfig = field(default_factory=MapConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     follower: FollowerConfig = field(default_factory=FollowerConfig)
@@ -99,6 +103,7 @@ class EspConfig:
         expect(self.navigation_far_margin >= self.navigation_margin, "navigation_far_margin",
                self.navigation_far_margin, f">= navigation_margin ({self.navigation_margin})")
         expect(self.back_off >= 0, "back_off", self.back_off, ">= 0 m")
+        expect(self.max_goals >= 1, "max_goals", self.max_goals, ">= 1")
         self.map.check()
         self.planner.check()
         self.follower.check()

@@ -184,11 +184,13 @@ def _simulate(episode: Episode, method, config: EspConfig, meshcat, run: Episode
 def _goal_candidates(category: str, scene, memory: PolicyMemory, grid) -> list[dict]:
     valid_kinds = set(placeable_kinds(category))
     out = []
-    for region, stats in zip(memory.candidates, memory.candidate_stats):
+    for k, (region, stats) in enumerate(zip(memory.candidates, memory.candidate_stats)):
         kinds = region_kinds(scene, grid.centres(np.argwhere(region)))
         out.append({**stats, "kinds": sorted(kinds), "valid": bool(kinds & valid_kinds),
                     "chosen": memory.goal_region is not None
-                    and bool(np.array_equal(memory.goal_region, region))})
+                    and bool(np.array_equal(memory.goal_region, region)),
+                    "attempt": memory.tried_goals.index(k) if k in memory.tried_goals
+                    else None})
     return out
 
 

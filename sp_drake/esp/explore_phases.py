@@ -1,6 +1,7 @@
 """Exploration and navigation phases of the eSP policy: a panoramic turn, frontiers
 with head sweeps, then the best SP instance on the map, reached with the OMPL planner
-and the differential-drive follower (replanning when the map shows the path blocked)."""
+and the differential-drive follower (replanning when the map shows the path blocked); a
+goal that cannot be reached or placed on gives way to the next."""
 
 import math
 
@@ -11,7 +12,7 @@ from sp_drake.planning.base_controller import DiffDriveFollower, wrap
 from sp_drake.planning.base_planner import START_SNAP_DISTANCE, goal_poses, inflate, plan_path
 from sp_drake.planning.frontiers import (choose_frontier, frontier_clusters, frontier_mask,
                                          goal_near_frontier)
-from sp_drake.esp.policy_memory import start_follower
+from sp_drake.esp.policy_memory import CARRY_POSE, start_follower
 
 # m around the robot that a blocked-path check ignores: the robot may stand this deep in
 # the inflated fringe of an obstacle (the planner starts from the nearest valid cell)
@@ -24,7 +25,8 @@ MAX_STUCK = 3
 
 
 class ExploreAndNavigate:
-    """Mixed into `EspPolicy`: needs its `config`, `floor_object`, `_dt`, `_enter`, `_fail`."""
+    """Mixed into `EspPolicy`: needs its `config`, `floor_object`, `_dt`, `_enter`, `_fail`,
+    and the place phases' `_arm_at_goal`, `_arm_stalled`."""
 
     def _phase_start(self, m, obs) -> None:
         m.head = (0.0, self.config.explore.head_tilt)
@@ -121,17 +123,58 @@ class ExploreAndNavigate:
         near = self.config.planner.robot_radius + self.config.navigation_margin
         far = self.config.planner.robot_radius + self.config.navigation_far_margin
         for reach in dict.fromkeys((near, max(near, far))):
-            for region in m.candidates:
+            for k, region in enumerate(m.candidates):
+                if k in m.tried_goals:
+                    continue
                 goals = goal_poses(region, valid, obs.map.grid, max_distance=reach,
                                    robot_xy=obs.base[:2])
                 if len(goals) and self._plan_to(m, obs, valid, goals):
                     m.goal_region, m.goal_reach = region, reach
+                    m.tried_goals.append(k)
                     return self._enter(m, obs, "navigate", "" if reach == near
                                        else f"from up to {reach:.2f} m")
                 m.events.append((round(obs.t, 2), "goal_unreachable",
                                  f"{int(region.sum())} cells within {reach:.2f} m: "
                                  + ("no pose" if not len(goals) else m.last_plan_failure)))
+        if m.goal_failures:  # no other region reachable: the last goal's failure stands
+            return self._fail(m, obs, *m.goal_failures[-1])
         self._fail(m, obs, "navigation", "no_path: no SP instance can be reached")
+
+    def _next_goal(self, m, obs, mode: str, reason: str) -> bool:
+        """Give up the goal on the way to it or placing there (the object still held) and
+        go to the next SP region, up to `max_goals`; False when the failure stands."""
+        if (mode not in ("navigation", "place") or m.release
+                or not (m.phase == "navigate" or m.phase.startswith("place"))
+                or len(m.tried_goals) >= self.config.max_goals
+                or len(m.tried_goals) >= len(m.candidates)):
+            return False
+        m.goal_failures.append((mode, reason))
+        m.events.append((round(obs.t, 2), "goal_given_up", f"{mode}: {reason}"))
+        m.follower, m.base_hold = None, tuple(map(float, obs.base))
+        m.backing_off, m.back_off_drive = False, 0.0
+        m.replans = m.stuck_count = m.turns = 0
+        m.closed_in = m.facing = m.facing_done = m.approached = False
+        m.place_point, m.overhang, m.sweep_top = None, math.inf, 0.0
+        m.head = (0.0, self.config.explore.head_tilt)
+        # Back the way the arm came, waypoint by waypoint, to the carrying pose.
+        passed = len(m.arm_route) - len(m.arm_plan) - 1
+        m.arm_plan = [*reversed(m.arm_route[:max(passed, 0)]), dict(CARRY_POSE)]
+        m.arm_route = []
+        m.arm_goal, m.arm_waypoint_start = m.arm_plan.pop(0), obs.t
+        self._enter(m, obs, "leave_goal", f"to SP region {len(m.tried_goals) + 1}")
+        return True
+
+    def _phase_leave_goal(self, m, obs) -> None:
+        """Fold the arm to the carrying pose, then plan to the next SP region."""
+        stalled = self._arm_stalled(m, obs)
+        if not (self._arm_at_goal(m, obs) or (stalled and self._arm_at_goal(m, obs, slack=3.0))):
+            if obs.t - m.arm_waypoint_start > self.config.place.waypoint_timeout:
+                self._fail(m, obs, *m.goal_failures[-1])
+            return
+        if m.arm_plan:
+            m.arm_goal, m.arm_waypoint_start = m.arm_plan.pop(0), obs.t
+            return
+        self._enter(m, obs, "plan_goal", "the next SP region")
 
     def _phase_navigate(self, m, obs) -> None:
         """Follow the path to the goal, planning again when the growing map shows it

@@ -141,6 +141,7 @@ class Place:
                "joint_wrist_pitch": goal["joint_wrist_pitch"]}
         m.arm_plan = [ahead, {**ahead, "joint_lift": high}, out, {**goal, "joint_lift": high},
                       goal]
+        m.arm_route = [folded, *m.arm_plan]
         m.arm_goal, m.arm_waypoint_start = folded, obs.t
         self._enter(m, obs, "place_arm")
 

@@ -3,9 +3,10 @@ place, driving the Stretch through its desired-state input.
 
 The policy sees only what the robot would: its joint state, the SP frames of its head
 camera and the maps built from them. Its memory (phase, plans, followers, trace) lives in
-the system's abstract state; the solvers (IK, MPC) are tools held by the system. Every
-failure ends the episode with a named mode and reason (`esp.judge` turns it into the episode's failure mode), never an
-exception: ``navigation`` (no path, stuck, goal out of reach), ``place`` (no placement
+the system's abstract state; the solvers (IK, MPC) are tools held by the system. A goal
+that cannot be reached or placed on gives way to the next SP region (`max_goals`); every
+other failure ends the episode with a named mode and reason (`esp.judge` turns it into the
+episode's failure mode), never an exception: ``navigation`` (no path, stuck, goal out of reach), ``place`` (no placement
 point in view, IK unreachable, arm blocked), ``wrong_sp`` (the SP method gave nothing to go
 to), ``perception`` (a frame that cannot be used, such as NaN depth).
 """
@@ -114,6 +115,8 @@ class EspPolicy(ExploreAndNavigate, Place, LeafSystem):
         logger.debug("t=%.2f -> %s %s", obs.t, phase, note)
 
     def _fail(self, m: PolicyMemory, obs, mode: str, reason: str) -> None:
+        if self._next_goal(m, obs, mode, reason):
+            return
         m.failure, m.reason, m.done, m.follower = mode, reason, True, None
         m.base_hold = tuple(map(float, obs.base))
         m.events.append((round(obs.t, 2), "failed", f"{mode}: {reason}"))

@@ -19,7 +19,8 @@ GRIPPER_CLOSED, GRIPPER_OPEN = 0.0, 0.5
 # Lists only ever appended to, of items never changed: a copy of the memory copies the
 # lists but shares their items (Drake copies the state at every update; deep copies of a
 # long episode's trace grew with its square).
-APPEND_ONLY = ("trace", "plans", "events", "frontiers", "failed_frontiers")
+APPEND_ONLY = ("trace", "plans", "events", "frontiers", "failed_frontiers", "tried_goals",
+               "goal_failures")
 # Folded over the base (wrist yaw beyond ~2 rad), the gripper hits the head above this lift
 # (measured with the plant's collision geometry); pointing ahead or out it clears at 1.1 m.
 FOLDED_LIFT_MAX = 1.0
@@ -65,6 +66,9 @@ class PolicyMemory:
     goal_pose: np.ndarray | None = None
     candidates: list = field(default_factory=list)  # the SP instances, best first
     candidate_stats: list = field(default_factory=list)  # their statistics (dicts), in order
+    tried_goals: list = field(default_factory=list)  # indices into candidates, in the order gone to
+    goal_failures: list = field(default_factory=list)  # (mode, reason) of each goal given up
+    arm_route: list = field(default_factory=list)  # the arm waypoints of this place attempt
     place_point: np.ndarray | None = None  # world (3,)
     sweep_top: float = 0.0  # m, tallest point seen between the robot and the place point
     overhang: float = math.inf  # m, lowest thing seen above the place point

@@ -36,6 +36,8 @@ def test_oracle_episode_in_a_tiny_room_succeeds(tiny_room, tmp_path):
     chosen = [c for c in record["goal_candidates"] if c["chosen"]]
     assert len(chosen) == 1 and chosen[0]["valid"] and chosen[0]["kinds"] == ["table"]
     assert chosen[0]["cells"] >= 5 and 0.5 < chosen[0]["peak"] <= 1.0
+    assert chosen[0]["attempt"] == 0  # the first region gone to
+    assert all(c["attempt"] is None for c in record["goal_candidates"] if not c["chosen"])
     assert json.loads(result_path(tmp_path, "oracle", "tiny-vase").read_text()) == record
     assert (tmp_path / "maps" / "oracle" / "tiny-vase.png").stat().st_size > 1000
     summary, table = write_summary(tmp_path)

@@ -11,7 +11,7 @@ from sp_drake.esp.config import EspConfig
 from sp_drake.esp.diagram import start_positions
 from sp_drake.esp.explore_phases import MAX_REPLANS
 from sp_drake.esp.policy import EspPolicy
-from sp_drake.esp.policy_memory import Observation, PolicyMemory
+from sp_drake.esp.policy_memory import ARM_JOINTS, CARRY_POSE, Observation, PolicyMemory
 from sp_drake.perception.semantic_map import SemanticMap
 from sp_drake.perception.sp_system import SPFrame
 from sp_drake.sim.robot.carried_object import CarriedObjectSpec
@@ -171,3 +171,77 @@ def test_the_drivable_cells_are_recomputed_only_when_the_map_changes(station):
     semantic_map.last_frame += 1
     blocked = policy._valid(semantic_map)
     assert blocked is not first and not blocked[i, j] and blocked.sum() < first.sum()
+
+
+def _policy(station, **config):
+    return EspPolicy(plant=station.plant, stretch=station.stretch, category="vase",
+                     hang=station.carried.hang, object_height=0.25, object_radius=0.06,
+                     config=EspConfig(**config))
+
+
+def _region(grid, xy) -> np.ndarray:
+    region = np.zeros(grid.shape, bool)
+    i, j = grid.cells(np.array([xy]))[0]
+    region[i - 2:i + 3, j - 2:j + 3] = True
+    return region
+
+
+def _walled_in(semantic_map, xy) -> None:
+    """A closed box of obstacles around `xy`: no pose near it can be reached."""
+    i, j = semantic_map.grid.cells(np.array([xy]))[0]
+    hits = semantic_map.obstacle_hits
+    hits[i - 14:i + 15, j - 14:j + 15] = 10
+    hits[i - 12:i + 13, j - 12:j + 13] = 0
+    semantic_map.last_frame += 1
+
+
+@pytest.mark.parametrize("max_goals", [1, 3])
+def test_a_goal_that_became_unreachable_gives_way_to_the_next_region(station, max_goals):
+    policy = _policy(station, max_goals=max_goals)
+    semantic_map = SemanticMap.centred(START[:2], EspConfig().map)
+    grid = semantic_map.grid
+    first_xy, second_xy = (START[0] + 2.5, START[1]), (START[0] - 2.0, START[1] + 1.0)
+    first, second = _region(grid, first_xy), _region(grid, second_xy)
+    _walled_in(semantic_map, first_xy)
+    memory = PolicyMemory(phase="navigate", candidates=[first, second], tried_goals=[0],
+                          goal_region=first, goal_reach=0.48)
+    carry = np.array([memory.arm_goal[n] for n in ARM_JOINTS])
+    obs = Observation(t=1.0, heading=START[2], base=np.array(START), arm=carry,
+                      arm_v=np.zeros(4), frame=SPFrame(), map=semantic_map)
+    policy._phase_navigate(memory, obs)
+    if max_goals == 1:  # the failure stands
+        assert memory.done and memory.failure == "navigation"
+        assert memory.reason == "no_path: the goal became unreachable"
+        return
+    assert not memory.done and memory.phase == "leave_goal"
+    assert memory.goal_failures == [("navigation", "no_path: the goal became unreachable")]
+    policy._phase_leave_goal(memory, obs)  # the arm is already folded
+    assert memory.phase == "plan_goal"
+    policy._phase_plan_goal(memory, obs)
+    assert memory.phase == "navigate" and memory.tried_goals == [0, 1]
+    assert memory.goal_region is second and memory.follower is not None
+    # The second region walled in too: nothing else to go to, the last failure stands.
+    _walled_in(semantic_map, second_xy)
+    memory.follower = None
+    policy._phase_navigate(memory, obs)
+    assert memory.done and memory.failure == "navigation"
+    assert memory.events[-1][1:] == ("failed", "navigation: no_path: the goal became unreachable")
+
+
+def test_an_arm_blocked_while_placing_folds_back_the_way_it_came_before_the_next_goal(station):
+    policy = _policy(station)
+    route = [{n: float(k) for n in ARM_JOINTS} for k in range(6)]
+    memory = PolicyMemory(phase="place_arm", candidates=[np.zeros(1), np.zeros(1)],
+                          tried_goals=[0], arm_route=route, arm_plan=route[3:],
+                          arm_goal=route[2])
+    obs = Observation(t=30.0, heading=0.0, base=np.array(START), arm=np.zeros(4),
+                      arm_v=np.zeros(4), frame=SPFrame(), map=SemanticMap.centred(
+                          START[:2], EspConfig().map))
+    policy._fail(memory, obs, "place", "arm_blocked: 3 waypoints before the goal")
+    assert not memory.done and memory.phase == "leave_goal"
+    assert memory.arm_goal == route[1] and memory.arm_plan == [route[0], CARRY_POSE]
+    # After letting go there is nothing to take back: a failure then ends the episode.
+    memory = PolicyMemory(phase="place_arm", candidates=[np.zeros(1), np.zeros(1)],
+                          tried_goals=[0], release=True)
+    policy._fail(memory, obs, "place", "arm_blocked")
+    assert memory.done and memory.failure == "place"
