@@ -156,25 +156,31 @@ class ExploreAndNavigate:
         m.closed_in = m.facing = m.facing_done = m.approached = False
         m.place_point, m.overhang, m.sweep_top = None, math.inf, 0.0
         m.head = (0.0, self.config.explore.head_tilt)
-        # Back the way the arm came, waypoint by waypoint, to the carrying pose.
+        note = f"to SP region {len(m.tried_goals) + 1}"
         passed = len(m.arm_route) - len(m.arm_plan) - 1
-        m.arm_plan = [*reversed(m.arm_route[:max(passed, 0)]), dict(CARRY_POSE)]
+        if passed < 0:  # the arm never left the carrying pose
+            m.arm_plan = []
+            self._enter(m, obs, "plan_goal", note)
+            return True
+        # Back the way the arm went out, waypoint by waypoint, to the carrying pose.
+        m.arm_plan = [*reversed(m.arm_route[:passed]), dict(CARRY_POSE)]
         m.arm_route = []
         m.arm_goal, m.arm_waypoint_start = m.arm_plan.pop(0), obs.t
-        self._enter(m, obs, "leave_goal", f"to SP region {len(m.tried_goals) + 1}")
+        self._enter(m, obs, "leave_goal", note)
         return True
 
     def _phase_leave_goal(self, m, obs) -> None:
-        """Fold the arm to the carrying pose, then plan to the next SP region."""
+        """Fold the arm back, then plan to the next SP region. A waypoint counts as passed
+        once the arm is there, has come to rest (it may press on what blocked it, and the
+        folded object on the base), or has had its time."""
         stalled = self._arm_stalled(m, obs)
-        if not (self._arm_at_goal(m, obs) or (stalled and self._arm_at_goal(m, obs, slack=3.0))):
-            if obs.t - m.arm_waypoint_start > self.config.place.waypoint_timeout:
-                self._fail(m, obs, *m.goal_failures[-1])
+        timed_out = obs.t - m.arm_waypoint_start > self.config.place.waypoint_timeout
+        if not (self._arm_at_goal(m, obs) or stalled or timed_out):
             return
         if m.arm_plan:
             m.arm_goal, m.arm_waypoint_start = m.arm_plan.pop(0), obs.t
             return
-        self._enter(m, obs, "plan_goal", "the next SP region")
+        self._enter(m, obs, "plan_goal", "the arm folded")
 
     def _phase_navigate(self, m, obs) -> None:
         """Follow the path to the goal, planning again when the growing map shows it

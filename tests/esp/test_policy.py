@@ -213,10 +213,9 @@ def test_a_goal_that_became_unreachable_gives_way_to_the_next_region(station, ma
         assert memory.done and memory.failure == "navigation"
         assert memory.reason == "no_path: the goal became unreachable"
         return
-    assert not memory.done and memory.phase == "leave_goal"
+    # The arm never left the carrying pose: straight to planning the next goal.
+    assert not memory.done and memory.phase == "plan_goal"
     assert memory.goal_failures == [("navigation", "no_path: the goal became unreachable")]
-    policy._phase_leave_goal(memory, obs)  # the arm is already folded
-    assert memory.phase == "plan_goal"
     policy._phase_plan_goal(memory, obs)
     assert memory.phase == "navigate" and memory.tried_goals == [0, 1]
     assert memory.goal_region is second and memory.follower is not None
@@ -240,6 +239,18 @@ def test_an_arm_blocked_while_placing_folds_back_the_way_it_came_before_the_next
     policy._fail(memory, obs, "place", "arm_blocked: 3 waypoints before the goal")
     assert not memory.done and memory.phase == "leave_goal"
     assert memory.arm_goal == route[1] and memory.arm_plan == [route[0], CARRY_POSE]
+    arm = np.array([1.0, 1.0, 1.0, 1.0])  # at route[1]
+    for t, phase in ((30.1, "leave_goal"), (30.2, "leave_goal"), (30.3, "plan_goal")):
+        policy._phase_leave_goal(memory, replace(obs, t=t, arm=arm))
+        arm = np.zeros(4) if memory.arm_goal == route[0] else np.array(
+            [memory.arm_goal[n] for n in ARM_JOINTS])
+        assert memory.phase == phase
+    # An arm that comes to rest short of a waypoint (pressing on what blocked it) goes on.
+    memory.phase, memory.arm_plan = "leave_goal", [CARRY_POSE]
+    memory.arm_goal, memory.arm_waypoint_start = route[3], 40.0
+    for k in range(20):
+        policy._phase_leave_goal(memory, replace(obs, t=40.0 + 0.1 * k, arm=arm))
+    assert memory.arm_goal == CARRY_POSE and memory.arm_plan == []
     # After letting go there is nothing to take back: a failure then ends the episode.
     memory = PolicyMemory(phase="place_arm", candidates=[np.zeros(1), np.zeros(1)],
                           tried_goals=[0], release=True)
