@@ -6,9 +6,10 @@ camera and the maps built from them. Its memory (phase, plans, followers, trace)
 the system's abstract state; the solvers (IK, MPC) are tools held by the system. A goal
 that cannot be reached or placed on gives way to the next SP region (`max_goals`); every
 other failure ends the episode with a named mode and reason (`esp.judge` turns it into the
-episode's failure mode), never an exception: ``navigation`` (no path, stuck, goal out of reach), ``place`` (no placement
-point in view, IK unreachable, arm blocked), ``wrong_sp`` (the SP method gave nothing to go
-to), ``perception`` (a frame that cannot be used, such as NaN depth).
+episode's failure mode), never an exception: ``navigation`` (no path, stuck, goal out of
+reach), ``place`` (no placement point in view, IK unreachable, arm blocked), ``wrong_sp``
+(the SP method gave nothing to go to), ``perception`` (a frame that cannot be used, such
+as NaN depth).
 """
 
 import logging
