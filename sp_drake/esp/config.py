@@ -55,6 +55,7 @@ class PlaceConfig:
     placing_radius: float = 0.22
     max_reach: float = 0.45  # m of arm extension a placing pose may count on (of 0.52)
     overhang_radius: float = 0.08  # m; a placement point needs free space this wide above
+    side_clearance: float = 0.03  # m between the placed object's side and a wall beside it
     turn_step_deg: float = 30.0
     max_turns: int = 12
     joint_tolerance: float = 0.02  # m or rad, lift, arm and wrist yaw at a waypoint
@@ -123,8 +124,8 @@ def _check_place(c: PlaceConfig) -> None:
     """Distances, tolerances and times are positive; the height band is not empty."""
     for name in ("max_distance", "slab_xy_radius", "slab_z_tol", "approach_distance",
                  "release_clearance", "object_clearance", "sweep_radius", "placing_radius",
-                 "max_reach", "overhang_radius", "turn_step_deg", "joint_tolerance",
-                 "pitch_tolerance", "waypoint_timeout"):
+                 "max_reach", "overhang_radius", "side_clearance", "turn_step_deg",
+                 "joint_tolerance", "pitch_tolerance", "waypoint_timeout"):
         expect(getattr(c, name) > 0, f"place.{name}", getattr(c, name), "> 0")
     for name in ("min_points", "max_turns"):
         expect(getattr(c, name) >= 1, f"place.{name}", getattr(c, name), ">= 1")

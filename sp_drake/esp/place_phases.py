@@ -12,7 +12,8 @@ import numpy as np
 from sp_drake.esp.place_geometry import (base_from_world, edge_distance, free_above, free_run,
                                          grasp_target, obstacle_top, overhang_height,
                                          placing_poses, pull_in_points, scene_points_world,
-                                         snap_to_surface, sp_points_world, world_from_base)
+                                         snap_to_surface, sp_points_world, with_room_beside,
+                                         world_from_base)
 from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
                                         PLACE_YAW_RANGE, Solved, start_follower)
 from sp_drake.planning.base_controller import DiffDriveFollower, wrap
@@ -31,11 +32,11 @@ class Place:
         # A frame taken after the head and base have settled.
         if obs.t - m.phase_start < 0.6 or obs.frame.index <= m.frame_mark + 1:
             return
-        point = self._placement_point(obs, sp_points_world(obs.frame,
+        point = self._placement_point(m, obs, sp_points_world(obs.frame,
                                                            threshold=m.goal_threshold),
                                       min_points=self.config.place.min_points)
         if point is None and m.turns >= self.config.place.max_turns and not m.approached:
-            point = self._placement_point(obs, self._map_sp_points(m, obs),
+            point = self._placement_point(m, obs, self._map_sp_points(m, obs),
                                           min_points=obs.map.config.min_sp_cells)
             if point is not None:
                 m.events.append((round(obs.t, 2), "map_placement_point",
@@ -250,9 +251,11 @@ class Place:
         return snap_to_surface(points, scene_points_world(obs.frame, stride=2),
                                xy_radius=obs.map.config.resolution, dz=vh)
 
-    def _placement_point(self, obs, points_W, *, min_points: int) -> np.ndarray | None:
+    def _placement_point(self, m, obs, points_W, *, min_points: int) -> np.ndarray | None:
         """The centre of the largest flat slab of SP points (N, 3, world) in reach, with
-        room for the object above it; None when fewer than `min_points` are left."""
+        room for the object above it, moved to the nearest SP point with room beside it
+        when something stands within the object's radius; None when fewer than
+        `min_points` are left or no point has room."""
         place = self.config.place
         if not len(points_W):
             return None
@@ -273,4 +276,11 @@ class Place:
         slab = largest_slab_point(points_B, xy_radius=place.slab_xy_radius, z_tol=place.slab_z_tol)
         if slab is None:
             return None
-        return world_from_base(slab.point[None], obs.base)[0]
+        # The object's own width clear of walls and things beside the point.
+        point = with_room_beside(slab.point, points_B, scene_B,
+                                 radius=self.object_radius + place.side_clearance,
+                                 height=self.object_height + 0.05, z_tol=place.slab_z_tol)
+        if point is None or not np.array_equal(point, slab.point):
+            m.events.append((round(obs.t, 2), "no_room_beside", "no SP point has room" if point
+                             is None else f"moved {np.hypot(*(point - slab.point)[:2]):.2f} m"))
+        return None if point is None else world_from_base(point[None], obs.base)[0]

@@ -1,11 +1,12 @@
-"""Place-step geometry: frames, the free run ahead, what the object must clear, overhangs."""
+"""Place-step geometry: frames, the free run ahead, what the object must clear, overhangs,
+room beside the point."""
 
 import numpy as np
 import pytest
 
 from sp_drake.esp.place_geometry import (base_from_world, free_above, free_run, grasp_target,
                                          obstacle_top, pull_in_points, snap_to_surface,
-                                         world_from_base)
+                                         with_room_beside, world_from_base)
 from sp_drake.perception.grid import GridSpec
 
 
@@ -41,6 +42,23 @@ def test_free_above_rejects_points_under_a_shelf_board():
     keep = free_above(np.vstack([board_low[:1], top]), cloud, height=0.35, radius=0.08)
     assert keep.tolist() == [False, True]
     assert free_above(board_low[:1], cloud, height=0.2, radius=0.08).tolist() == [True]
+
+
+def test_a_point_against_a_wall_moves_out_along_its_surface_until_the_object_fits():
+    # A shelf top at z 0.8 from x 0 to 0.6, a wall rising behind it at x 0.6.
+    top = np.array([[x, y, 0.8] for x in np.arange(0.0, 0.61, 0.02) for y in (-0.1, 0.0, 0.1)])
+    wall = np.array([[0.6, y, z] for y in np.arange(-0.3, 0.31, 0.05)
+                     for z in np.arange(0.8, 1.3, 0.05)])
+    cloud = np.vstack([top, wall])
+    kwargs = dict(radius=0.12, height=0.3, z_tol=0.015)
+    moved = with_room_beside([0.55, 0.0, 0.8], top, cloud, **kwargs)
+    assert 0.6 - moved[0] > 0.12 and moved[0] == pytest.approx(0.46)
+    assert moved[1] == pytest.approx(0.0) and moved[2] == pytest.approx(0.8)
+    clear = with_room_beside([0.2, 0.1, 0.8], top, cloud, **kwargs)
+    assert clear.tolist() == [0.2, 0.1, 0.8]
+    # Nowhere on the narrow top 0.12 m from the wall: no point.
+    narrow = top[top[:, 0] > 0.5]
+    assert with_room_beside([0.55, 0.0, 0.8], narrow, cloud, **kwargs) is None
 
 
 def test_grasp_target_clears_the_hanging_object():
