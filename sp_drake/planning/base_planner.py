@@ -23,12 +23,16 @@ PLANNERS = ("rrtconnect", "prm")
 @dataclass
 class PlannerConfig:
     """`robot_radius` is the footprint circle: `inflate(occupied, grid, robot_radius)` gives
-    the cells the base centre must avoid. `seed` makes RRTConnect reproducible; PRM grows its
-    roadmap while another thread looks for a solution, so its result also depends on timing."""
+    the cells the base centre must avoid. RRTConnect stops after `iterations` of its search
+    (counted by its termination checks, about 7000 a second on one of these cores), never on
+    the clock, so with `seed` a plan is the same on any machine under any load. PRM grows
+    its roadmap while another thread looks for a solution, so it stops on `time_limit` and
+    its result depends on timing."""
 
     robot_radius: float = 0.28  # metres
     planner: str = "rrtconnect"  # or "prm"
-    time_limit: float = 1.0  # seconds of planning, at most
+    iterations: int = 7000  # RRTConnect's budget
+    time_limit: float = 1.0  # seconds of PRM planning, at most
     simplify: bool = True
     seed: int = 0
 
@@ -37,6 +41,8 @@ class PlannerConfig:
             raise ConfigError(f"robot_radius must be >= 0 m, got {self.robot_radius}")
         if self.planner not in PLANNERS:
             raise ConfigError(f"planner must be one of {PLANNERS}, got {self.planner!r}")
+        if not isinstance(self.iterations, int) or self.iterations < 1:
+            raise ConfigError(f"iterations must be an integer >= 1, got {self.iterations!r}")
         if not self.time_limit > 0:
             raise ConfigError(f"time_limit must be > 0 s, got {self.time_limit}")
         if not isinstance(self.seed, int) or self.seed < 0:
@@ -210,7 +216,14 @@ def _solve_rrtconnect(ss, space, si, goals, config) -> bool:
         goal.addState(_state(space, pose))
     ss.setGoal(goal)
     ss.setPlanner(og.RRTConnect(si))
-    ss.solve(config.time_limit)
+    checks = 0
+
+    def spent() -> bool:
+        nonlocal checks
+        checks += 1
+        return checks > config.iterations
+
+    ss.solve(ob.PlannerTerminationCondition(spent))
     return ss.haveExactSolutionPath()
 
 

@@ -1,3 +1,5 @@
+import threading
+
 import numpy as np
 import pytest
 
@@ -80,7 +82,7 @@ def test_enclosed_start_has_no_path():
     occupied[20:22, 10:40] = occupied[38:40, 10:40] = True
     occupied[20:40, 10:12] = occupied[20:40, 38:40] = True
     result = plan_path(free(occupied), GRID, (1.25, 1.5, 0.0), [[5.0, 5.0, 0.0]],
-                       PlannerConfig(time_limit=0.3))
+                       PlannerConfig(iterations=2000))
     assert result.path is None and result.reason == "no_path"
 
 
@@ -134,5 +136,31 @@ def test_bad_input_raises_config_error():
         plan_path(valid, GRID, (1, 1, 0), [[1, 5, 0]], PlannerConfig(planner="rrt*"))
     with pytest.raises(ConfigError, match="goals"):
         plan_path(valid, GRID, (1, 1, 0), [[1, 5]])
+    with pytest.raises(ConfigError, match="iterations"):
+        plan_path(valid, GRID, (1, 1, 0), [[1, 5, 0]], PlannerConfig(iterations=0))
     with pytest.raises(ConfigError, match="radius"):
         inflate(~valid, GRID, -1.0)
+
+
+def test_the_search_stops_on_its_iteration_budget_not_the_clock():
+    valid = free(room_with_gap_wall())
+    start, goals = (1.0, 1.0, 0.0), np.array([[5.0, 5.0, 0.0]])
+    assert plan_path(valid, GRID, start, goals, PlannerConfig(iterations=2)).reason == "no_path"
+    idle = plan_path(valid, GRID, start, goals, PlannerConfig(simplify=False))
+    busy = threading.Event()
+
+    def hog():  # competes for the interpreter the validity checks run in
+        while not busy.is_set():
+            sum(range(1000))
+
+    threads = [threading.Thread(target=hog) for _ in range(2)]
+    for t in threads:
+        t.start()
+    try:
+        loaded = plan_path(valid, GRID, start, goals, PlannerConfig(simplify=False))
+    finally:
+        busy.set()
+        for t in threads:
+            t.join()
+    assert idle.reason == loaded.reason == "ok"
+    np.testing.assert_array_equal(idle.path, loaded.path)
