@@ -101,18 +101,19 @@ def free_above(points: np.ndarray, cloud: np.ndarray, *, height: float,
 
 
 def with_room_beside(point, candidates: np.ndarray, cloud: np.ndarray, *, radius: float,
-                     height: float, z_tol: float) -> np.ndarray | None:
+                     height: float, z_tol: float) -> np.ndarray:
     """`point` (3,) when nothing in `cloud` stands within `radius` of it up to `height`
     (a wall behind a shelf, a lamp on the table: what the object would be pushed into);
     else the nearest of `candidates` (N, 3) on the same surface (within `z_tol`) that has
-    that room; None when none has."""
+    that room; `point` itself when none has (a cushion on an armchair's seat has its arms
+    on either side wherever it goes: a preference, not a reason to give up)."""
     point = np.asarray(point, dtype=np.float64)
     if free_above(point[None], cloud, height=height, radius=radius)[0]:
         return point
     same = candidates[np.abs(candidates[:, 2] - point[2]) <= z_tol]
     roomy = same[free_above(same, cloud, height=height, radius=radius)]
     if not len(roomy):
-        return None
+        return point
     return roomy[np.argmin(np.hypot(*(roomy[:, :2] - point[:2]).T))]
 
 

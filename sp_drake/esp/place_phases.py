@@ -276,8 +276,8 @@ class Place:
     def _placement_point(self, m, obs, points_W, *, min_points: int) -> np.ndarray | None:
         """The centre of the largest flat slab of SP points (N, 3, world) in reach, with
         room for the object above it, moved to the nearest SP point with room beside it
-        when something stands within the object's radius; None when fewer than
-        `min_points` are left or no point has room."""
+        when something stands within the object's radius and one has; None when fewer
+        than `min_points` are left."""
         place = self.config.place
         if not len(points_W):
             return None
@@ -298,11 +298,11 @@ class Place:
         slab = largest_slab_point(points_B, xy_radius=place.slab_xy_radius, z_tol=place.slab_z_tol)
         if slab is None:
             return None
-        # The object's own width clear of walls and things beside the point.
-        point = with_room_beside(slab.point, points_B, scene_B,
-                                 radius=self.object_radius + place.side_clearance,
+        # The object's own width clear of walls and things beside the point, where it can be.
+        radius = self.object_radius + place.side_clearance
+        point = with_room_beside(slab.point, points_B, scene_B, radius=radius,
                                  height=self.object_height + 0.05, z_tol=place.slab_z_tol)
-        if point is None or not np.array_equal(point, slab.point):
-            m.events.append((round(obs.t, 2), "no_room_beside", "no SP point has room" if point
-                             is None else f"moved {np.hypot(*(point - slab.point)[:2]):.2f} m"))
-        return None if point is None else world_from_base(point[None], obs.base)[0]
+        if not np.array_equal(point, slab.point):
+            m.events.append((round(obs.t, 2), "no_room_beside",
+                             f"moved {np.hypot(*(point - slab.point)[:2]):.2f} m"))
+        return world_from_base(point[None], obs.base)[0]

@@ -44,7 +44,7 @@ def test_free_above_rejects_points_under_a_shelf_board():
     assert free_above(board_low[:1], cloud, height=0.2, radius=0.08).tolist() == [True]
 
 
-def test_a_point_against_a_wall_moves_out_along_its_surface_until_the_object_fits():
+def test_a_point_against_a_wall_moves_out_along_its_surface_to_where_the_object_fits():
     # A shelf top at z 0.8 from x 0 to 0.6, a wall rising behind it at x 0.6.
     top = np.array([[x, y, 0.8] for x in np.arange(0.0, 0.61, 0.02) for y in (-0.1, 0.0, 0.1)])
     wall = np.array([[0.6, y, z] for y in np.arange(-0.3, 0.31, 0.05)
@@ -56,9 +56,9 @@ def test_a_point_against_a_wall_moves_out_along_its_surface_until_the_object_fit
     assert moved[1] == pytest.approx(0.0) and moved[2] == pytest.approx(0.8)
     clear = with_room_beside([0.2, 0.1, 0.8], top, cloud, **kwargs)
     assert clear.tolist() == [0.2, 0.1, 0.8]
-    # Nowhere on the narrow top 0.12 m from the wall: no point.
+    # Nowhere on the narrow top 0.12 m from the wall: the point stays where it was.
     narrow = top[top[:, 0] > 0.5]
-    assert with_room_beside([0.55, 0.0, 0.8], narrow, cloud, **kwargs) is None
+    assert with_room_beside([0.55, 0.0, 0.8], narrow, cloud, **kwargs).tolist() == [0.55, 0.0, 0.8]
 
 
 def test_the_surface_run_is_how_far_short_the_object_may_land_and_stay_on_the_surface():
