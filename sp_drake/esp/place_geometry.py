@@ -178,12 +178,6 @@ def snap_to_surface(points: np.ndarray, cloud: np.ndarray, *, xy_radius: float,
     return points
 
 
-def _on_surface(tree: cKDTree, cloud: np.ndarray, xy, z: float, *, xy_radius: float,
-                z_tol: float) -> bool:
-    near = tree.query_ball_point(xy, r=xy_radius)
-    return bool(near) and bool(np.any(np.abs(cloud[near, 2] - z) <= z_tol))
-
-
 def pull_in_points(point, base_xy, cloud: np.ndarray, *, distances, margin: float,
                    xy_radius: float = 0.04, z_tol: float = 0.02) -> np.ndarray:
     """Points (K, 3) on the surface of `point`, moved towards `base_xy` by each of
@@ -200,30 +194,10 @@ def pull_in_points(point, base_xy, cloud: np.ndarray, *, distances, margin: floa
     tree = cKDTree(cloud[:, :2])
 
     def on_surface(xy) -> bool:
-        return _on_surface(tree, cloud, xy, point[2], xy_radius=xy_radius, z_tol=z_tol)
+        near = tree.query_ball_point(xy, r=xy_radius)
+        return bool(near) and bool(np.any(np.abs(cloud[near, 2] - point[2]) <= z_tol))
 
     kept = [[*(point[:2] + d * towards), point[2]] for d in sorted(distances)
             if d < length and on_surface(point[:2] + d * towards)
             and on_surface(point[:2] + (d + margin) * towards)]
     return np.array(kept, dtype=np.float64).reshape(-1, 3)
-
-
-def surface_run(point, direction_xy, cloud: np.ndarray, *, margin: float, max_distance: float,
-                step: float = 0.01, xy_radius: float = 0.04, z_tol: float = 0.02) -> float:
-    """How far the object may land from `point` along `direction_xy` and still sit on its
-    surface: the largest d <= `max_distance` such that `cloud` shows the surface of
-    `point` at every `step` out to d + `margin`. What an arm that stops short of the point
-    (the object against something beyond it) may fall short by and still place."""
-    point = np.asarray(point, dtype=np.float64)
-    direction = np.asarray(direction_xy, dtype=np.float64)
-    direction = direction / np.linalg.norm(direction)
-    if not len(cloud):
-        return 0.0
-    tree = cKDTree(cloud[:, :2])
-    run = 0.0
-    for d in np.arange(0.0, max_distance + margin + 1e-9, step):
-        if not _on_surface(tree, cloud, point[:2] + d * direction, point[2],
-                           xy_radius=xy_radius, z_tol=z_tol):
-            break
-        run = d
-    return float(min(max(run - margin, 0.0), max_distance))

@@ -12,8 +12,8 @@ import numpy as np
 from sp_drake.esp.place_geometry import (base_from_world, edge_distance, free_above, free_run,
                                          grasp_target, obstacle_top, overhang_height,
                                          placing_poses, pull_in_points, scene_points_world,
-                                         snap_to_surface, sp_points_world, surface_run,
-                                         with_room_beside, world_from_base)
+                                         snap_to_surface, sp_points_world, with_room_beside,
+                                         world_from_base)
 from sp_drake.esp.policy_memory import (ARM_JOINTS, FOLDED_LIFT_MAX, PLACE_START,
                                         PLACE_YAW_RANGE, Solved, start_follower)
 from sp_drake.planning.base_controller import DiffDriveFollower, wrap
@@ -130,15 +130,10 @@ class Place:
         edge, not into it), reach out high, lower."""
         if not self._follow(m, obs) or m.follower is not None:
             return
-        cloud = scene_points_world(obs.frame)
-        result = self._solve_ik(m, obs, obs.base, cloud)
+        result = self._solve_ik(m, obs, obs.base, scene_points_world(obs.frame))
         if not result.success:
             return self._fail(m, obs, "place", f"ik_unreachable: {result.reason}")
         goal = {n: result.joints[n] for n in ARM_JOINTS}
-        # Drawing the arm in moves the object along the base's +y, back towards the robot.
-        yaw = float(obs.base[2])
-        m.short_reach = surface_run(m.place_point, (-math.sin(yaw), math.cos(yaw)), cloud,
-                                    margin=self.object_radius + 0.03, max_distance=goal["arm"])
         high = self._reach_lift(m, goal["joint_lift"], result.target)
         # The wrist turns ahead as high as the folded gripper may go, over beds and tables.
         folded = {**m.arm_goal, "joint_lift": max(FOLDED_LIFT_MAX, float(obs.arm[0]))}
@@ -234,24 +229,7 @@ class Place:
                 return
             m.release = True
             return self._enter(m, obs, "release")
-        if stalled and len(m.arm_plan) == 1 and self._lower_short(m, obs):
-            return
         self._check_arm_time(m, obs)
-
-    def _lower_short(self, m, obs) -> bool:
-        """Reaching in over the surface, an arm come to rest short of its goal (the object
-        against something beyond the point) lowers where it is when the surface seen before
-        reaching goes on under the object there."""
-        error = obs.arm - [m.arm_goal[n] for n in ARM_JOINTS]
-        short, tolerance = -float(error[1]), 3.0 * self.config.place.joint_tolerance
-        if not tolerance < short <= m.short_reach or max(abs(error[0]), abs(error[2])) > tolerance:
-            return False
-        yaw = float(obs.base[2])
-        m.place_point = m.place_point + short * np.array([-math.sin(yaw), math.cos(yaw), 0.0])
-        m.events.append((round(obs.t, 2), "reached_short", f"{short:.2f} m short; lowering there"))
-        m.arm_goal = {**m.arm_plan.pop(0), "arm": float(obs.arm[1])}
-        m.arm_waypoint_start = obs.t
-        return True
 
     def _phase_release(self, m, obs) -> None:
         if obs.t - m.phase_start >= self.config.place.settle_time:

@@ -72,7 +72,6 @@ class PolicyMemory:
     place_point: np.ndarray | None = None  # world (3,)
     sweep_top: float = 0.0  # m, tallest point seen between the robot and the place point
     overhang: float = math.inf  # m, lowest thing seen above the place point
-    short_reach: float = 0.0  # m the reach in may stop short of it and still land on it
     arm_still_since: float = 0.0
     closed_in: bool = False  # place: planned to the placing pose
     facing: bool = False  # place, closing in straight: turned to face the point

@@ -6,7 +6,7 @@ import pytest
 
 from sp_drake.esp.place_geometry import (base_from_world, free_above, free_run, grasp_target,
                                          obstacle_top, pull_in_points, snap_to_surface,
-                                         surface_run, with_room_beside, world_from_base)
+                                         with_room_beside, world_from_base)
 from sp_drake.perception.grid import GridSpec
 
 
@@ -59,21 +59,6 @@ def test_a_point_against_a_wall_moves_out_along_its_surface_to_where_the_object_
     # Nowhere on the narrow top 0.12 m from the wall: the point stays where it was.
     narrow = top[top[:, 0] > 0.5]
     assert with_room_beside([0.55, 0.0, 0.8], narrow, cloud, **kwargs).tolist() == [0.55, 0.0, 0.8]
-
-
-def test_the_surface_run_is_how_far_short_the_object_may_land_and_stay_on_the_surface():
-    # A table top at z 0.7 from x 0 to 0.6 (the robot beyond x 0.6), a point at x 0.1.
-    top = np.array([[x, y, 0.7] for x in np.arange(0.0, 0.61, 0.02) for y in (-0.1, 0.0, 0.1)])
-    floor = np.array([[x, 0.0, 0.0] for x in np.arange(0.6, 1.2, 0.02)])
-    cloud = np.vstack([top, floor])
-    run = surface_run([0.1, 0.0, 0.7], (1.0, 0.0), cloud, margin=0.1, max_distance=0.5)
-    assert run == pytest.approx(0.6 + 0.04 - 0.1 - 0.1, abs=0.011)  # to the edge, less margin
-    assert surface_run([0.1, 0.0, 0.7], (1.0, 0.0), cloud, margin=0.1,
-                       max_distance=0.2) == pytest.approx(0.2)
-    # Off the edge within the margin, or with nothing seen: no room to fall short.
-    assert surface_run([0.02, 0.0, 0.7], (-1.0, 0.0), cloud, margin=0.1, max_distance=0.5) == 0.0
-    assert surface_run([0.1, 0.0, 0.7], (1.0, 0.0), np.zeros((0, 3)), margin=0.1,
-                       max_distance=0.5) == 0.0
 
 
 def test_grasp_target_clears_the_hanging_object():

@@ -256,28 +256,3 @@ def test_an_arm_blocked_while_placing_folds_back_the_way_it_came_before_the_next
                           tried_goals=[0], release=True)
     policy._fail(memory, obs, "place", "arm_blocked")
     assert memory.done and memory.failure == "place"
-
-
-@pytest.mark.parametrize("short_reach", [0.1, 0.05])
-def test_a_reach_in_stopped_short_lowers_there_only_if_the_surface_goes_on_under_it(
-        station, short_reach):
-    policy = _policy(station)
-    goal = {"joint_lift": 0.7, "arm": 0.4, "joint_wrist_yaw": 0.0, "joint_wrist_pitch": 0.0}
-    reach_in = {**goal, "joint_lift": 0.9}
-    point = np.array([2.0, 1.0, 0.65])
-    memory = PolicyMemory(phase="place_arm", arm_plan=[goal], arm_goal=reach_in,
-                          arm_waypoint_start=30.0, place_point=point, short_reach=short_reach)
-    held = np.array([0.9, 0.32, 0.0, 0.0])  # the object against something 8 cm short
-    base = np.array([2.0, 1.5, 0.0])
-    obs = Observation(t=30.0, heading=0.0, base=base, arm=held, arm_v=np.zeros(4),
-                      frame=SPFrame(), map=SemanticMap.centred(START[:2], EspConfig().map))
-    for k in range(20):
-        policy._phase_place_arm(memory, replace(obs, t=30.0 + 0.1 * k))
-    if short_reach < 0.08:  # the surface ends too soon: it keeps pushing until it times out
-        assert memory.arm_goal == reach_in and memory.arm_plan == [goal]
-        assert not any(e[1] == "reached_short" for e in memory.events)
-        return
-    assert memory.arm_goal == {**goal, "arm": 0.32} and memory.arm_plan == []
-    # Drawn in by 8 cm along the base's +y (world +y at heading 0): towards the robot.
-    np.testing.assert_allclose(memory.place_point, point + [0.0, 0.08, 0.0])
-    assert memory.events[-1][1:] == ("reached_short", "0.08 m short; lowering there")
