@@ -38,7 +38,7 @@ from tqdm import tqdm
 
 from sp_drake.data.augment import AugmentConfig, augment
 from sp_drake.data.dataset import SPDataset
-from sp_drake.errors import CheckpointError, ConfigError
+from sp_drake.errors import CheckpointError, ConfigError, DatasetError
 from sp_drake.files import atomic_write_bytes, atomic_write_text
 from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, read_model, use_bf16,
                                            write_model)
@@ -74,8 +74,8 @@ class InMemorySplit(Dataset):
     """A split decoded once at the model's input size (image uint8), augmented on the fly
     with SPDataset's seeding: same (seed, epoch, index), same augmentation. An index
     i + k * len is the k-th repeat of sample i in an epoch (balanced sampling) and gets an
-    augmentation of its own. Only a split kept for `scoring` holds the instance maps; a
-    train split keeps its target mask."""
+    augmentation of its own. A split kept for `scoring` holds its instance maps as
+    they are; a train split keeps its target instances numbered 1..K in a byte each."""
 
     def __init__(self, source: SPDataset, indices, *, augment: bool, seed: int,
                  scoring: bool = False, progress: bool = False):
@@ -83,11 +83,12 @@ class InMemorySplit(Dataset):
         self.items = []
         for i in tqdm(indices, desc=f"loading {source.split}", disable=not progress):
             s = source[i]
+            instances = s["target_instances"]
             item = {"image": (s["image"] * 255).round().to(torch.uint8),
-                    "target": s["target"].to(torch.uint8),
+                    "target_instances": (instances.to(torch.int32) if scoring
+                                         else _numbered_bytes(instances)),
                     "category": s["category"], "category_id": s["category_id"]}
             if scoring:
-                item["target_instances"] = s["target_instances"].to(torch.int32)
                 item["surfaces"] = s["surfaces"].to(torch.int32)
             self.items.append(item)
 
@@ -99,13 +100,25 @@ class InMemorySplit(Dataset):
 
     def __getitem__(self, index: int) -> dict:
         s = self.items[index % len(self.items)]
-        image, target = s["image"].float() / 255, s["target"]
+        image, instances = s["image"].float() / 255, s["target_instances"]
         if self.augment:
             g = torch.Generator().manual_seed(
                 int(np.random.SeedSequence([self.seed, self.epoch, index]).generate_state(1)[0]))
-            image, maps = augment(image, {"target": target}, g, AugmentConfig())
-            target = maps["target"]
-        return {"image": image, "target": target.float(), "category_id": s["category_id"]}
+            image, maps = augment(image, {"target_instances": instances}, g, AugmentConfig())
+            instances = maps["target_instances"]
+        return {"image": image, "target": (instances > 0).float(),
+                "target_instances": instances, "category_id": s["category_id"]}
+
+
+def _numbered_bytes(instances: torch.Tensor) -> torch.Tensor:
+    """An instance map renumbered 0 (no target), 1..K in uint8: a train split's targets in
+    the memory of a mask."""
+    ids, numbered = torch.unique(instances, return_inverse=True)
+    if ids[0] != 0:
+        numbered = numbered + 1
+    if int(numbered.max()) > 255:
+        raise DatasetError(f"{len(ids)} target instances in one sample: at most 255 fit")
+    return numbered.to(torch.uint8)
 
 
 def _region_scorer():
@@ -440,7 +453,9 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
             loss = placement_loss(logits, batch["target"][:, None], dice=config.dice,
                                   bce_weight=config.bce_weight,
                                   bce_pos_weight=config.bce_pos_weight,
-                                  focal_gamma=config.focal_gamma, reduce=reduce)
+                                  focal_gamma=config.focal_gamma,
+                                  peak_weight=config.peak_weight,
+                                  instances=batch.get("target_instances"), reduce=reduce)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
             if config.grad_clip:

@@ -39,6 +39,9 @@ class TrainConfig:
     bce_weight: float = 0.0  # loss = dice + bce_weight * BCE
     bce_pos_weight: float = 1.0  # weight of the BCE's positive pixels (small targets)
     focal_gamma: float = 0.0  # focal BCE exponent (0: plain BCE)
+    # + peak_weight * the BCE of each target instance's highest logit against 1: every
+    # target, however small, asked for one confident pixel (target recall counts regions)
+    peak_weight: float = 0.0
     # none: every sample once an epoch; category: an epoch of the same length drawn so every
     # category is about equally represented (rare ones repeat, common ones are subsampled)
     balance: str = "none"
@@ -114,6 +117,7 @@ def _check_values(c: TrainConfig) -> None:
              ("grad_clip", c.grad_clip >= 0, ">= 0"), ("bce_weight", c.bce_weight >= 0, ">= 0"),
              ("bce_pos_weight", c.bce_pos_weight > 0, "> 0"),
              ("focal_gamma", c.focal_gamma >= 0, ">= 0"),
+             ("peak_weight", c.peak_weight >= 0, ">= 0"),
              ("num_workers", c.num_workers >= 0, ">= 0"), ("val_limit", c.val_limit >= 0, ">= 0"),
              ("eval_every", c.eval_every >= 1, ">= 1"),
              ("checkpoint_every", c.checkpoint_every >= 0, ">= 0 (0: at epoch ends only)")]

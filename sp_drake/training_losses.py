@@ -1,11 +1,17 @@
 """Losses for training CLIP-UNet on placement masks: soft dice (per sample or over the
-batch) plus an optional positive-weighted, optionally focal, binary cross-entropy.
+batch) plus an optional positive-weighted, optionally focal, binary cross-entropy, and an
+optional instance-peak term.
 
 Per-sample dice gives an empty target the loss 1 - eps / (sum(p) + eps): its only lesson is
 "predict nothing", and where many samples of a category are empty the model learns to
 predict that category nowhere. Batch dice sums the overlap over the whole batch, so an
 empty-target sample only adds its false positives to the denominator and a batch is
 scored by how much of all its targets was found.
+
+Dice and BCE reward covering target pixels, wherever they are; the paper's recall counts
+target regions, and a small target (a book on a shelf) can lose every pixel to a large one
+at no great cost in either. The instance-peak term asks each target instance for one
+confident pixel: the BCE of the instance's highest logit against 1.
 """
 
 import torch
@@ -52,10 +58,38 @@ def _bce_terms(logits: torch.Tensor, target: torch.Tensor, pos_weight: float,
     return bce
 
 
+def instance_peak_terms(logits: torch.Tensor, instances: torch.Tensor) -> torch.Tensor:
+    """softplus(-max logit) over the pixels of each target instance, one term per instance
+    present: B x 1 x H x W `logits`, B x (1 x) H x W `instances` (0: no target; ids need not
+    be consecutive). The gradient reaches only each instance's highest pixel."""
+    b = logits.shape[0]
+    flat = logits.float().reshape(b, -1)
+    ids = instances.reshape(b, -1).long()
+    if ids.shape != flat.shape:
+        raise ValueError(f"instance map {tuple(instances.shape)} does not match the logits "
+                         f"{tuple(logits.shape)}")
+    n = int(ids.max()) + 1 if ids.numel() else 1
+    index = (ids + n * torch.arange(b)[:, None]).flatten()
+    peaks = flat.new_full((b * n,), float("-inf")).scatter_reduce(
+        0, index, flat.flatten(), "amax", include_self=True)
+    present = torch.zeros(b * n, dtype=torch.bool).index_fill_(0, index, True)
+    present[::n] = False  # id 0 is the background
+    return F.softplus(-peaks[present])
+
+
+def instance_peak_loss(logits: torch.Tensor, instances: torch.Tensor) -> torch.Tensor:
+    """Mean of `instance_peak_terms` (0 for a batch with no target)."""
+    terms = instance_peak_terms(logits, instances)
+    return terms.mean() if len(terms) else logits.float().sum() * 0
+
+
 def placement_loss(logits: torch.Tensor, target: torch.Tensor, *, dice: str = "sample",
                    bce_weight: float = 0.0, bce_pos_weight: float = 1.0,
-                   focal_gamma: float = 0.0, reduce=None) -> torch.Tensor:
-    """dice + bce_weight * BCE: the training loss of `TrainConfig`'s recipe fields.
+                   focal_gamma: float = 0.0, peak_weight: float = 0.0, instances=None,
+                   reduce=None) -> torch.Tensor:
+    """dice + bce_weight * BCE + peak_weight * instance peak: the training loss of
+    `TrainConfig`'s recipe fields (`instances`, the target instance map, is needed only
+    with `peak_weight`).
 
     `reduce`, for a batch split between N processes (DDP), sums a tensor over them and
     sums the gradients back (an autograd all-reduce): every sum and mean of the loss is
@@ -63,18 +97,22 @@ def placement_loss(logits: torch.Tensor, target: torch.Tensor, *, dice: str = "s
     one process's up to rounding. Each process's gradient is then N times its own samples'
     share (the backward sums the N processes' identical losses' gradients), which DDP's
     mean over the N processes turns into the gradient of the global batch's loss."""
+    if peak_weight and instances is None:
+        raise ValueError("peak_weight needs the target instance map")
     if reduce is not None:
         return _split_batch_loss(logits, target, reduce, dice, bce_weight, bce_pos_weight,
-                                 focal_gamma)
+                                 focal_gamma, peak_weight, instances)
     loss = dice_loss(logits, target, mode=dice)
     if bce_weight:
         loss = loss + bce_weight * bce_loss(logits, target, bce_pos_weight, focal_gamma)
+    if peak_weight:
+        loss = loss + peak_weight * instance_peak_loss(logits, instances)
     return loss
 
 
 def _split_batch_loss(logits, target, reduce, dice: str, bce_weight: float,
-                      bce_pos_weight: float, focal_gamma: float,
-                      eps: float = DICE_EPS) -> torch.Tensor:
+                      bce_pos_weight: float, focal_gamma: float, peak_weight: float,
+                      instances, eps: float = DICE_EPS) -> torch.Tensor:
     """placement_loss from the sums of this process's part of the batch, `reduce`d (summed
     over the processes) in one call."""
     if dice not in DICE_MODES:
@@ -89,8 +127,15 @@ def _split_batch_loss(logits, target, reduce, dice: str, bce_weight: float,
     if bce_weight:
         bce = _bce_terms(logits, target, bce_pos_weight, focal_gamma)
         sums += [bce.sum(), p.new_tensor(float(bce.numel()))]
+    if peak_weight:
+        peaks = instance_peak_terms(logits, instances)
+        sums += [peaks.sum(), p.new_tensor(float(len(peaks)))]
     s = reduce(torch.stack(sums))
     loss = 1 - (2 * s[0] + eps) / (s[1] + s[2] + eps) if dice == "batch" else s[0] / s[1]
+    at = 3 if dice == "batch" else 2
     if bce_weight:
-        loss = loss + bce_weight * s[-2] / s[-1]
+        loss = loss + bce_weight * s[at] / s[at + 1]
+        at += 2
+    if peak_weight:
+        loss = loss + peak_weight * s[at] / s[at + 1].clamp(min=1)
     return loss

@@ -17,9 +17,12 @@ from sp_drake.cli import main as cli_main
 from sp_drake.errors import CheckpointError, ConfigError
 from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig
 from sp_drake.perception.placer import SemanticPlacer
-from sp_drake.training import (TrainConfig, dice_loss, epoch_batches, latest_checkpoint,
-                               learning_rate, train)
-from sp_drake.training_losses import bce_loss, placement_loss
+from sp_drake.data.dataset import SPDataset
+from sp_drake.errors import DatasetError
+from sp_drake.training import (InMemorySplit, TrainConfig, dice_loss, epoch_batches,
+                               latest_checkpoint, learning_rate, train)
+from sp_drake.training_losses import (bce_loss, instance_peak_loss, instance_peak_terms,
+                                      placement_loss)
 
 MODEL = ModelConfig(encoder="resnet18", text_encoder="learned", input_size=(48, 64))
 
@@ -94,9 +97,45 @@ def test_pos_weighted_bce_weights_positives_and_focal_discounts_easy_pixels():
         pytest.approx(float(dice_loss(x, target) + 0.5 * plain(x, target)))
 
 
+def test_instance_peak_asks_each_target_instance_for_one_confident_pixel():
+    logits = torch.full((2, 1, 4, 5), -3.0)
+    logits[0, 0, 0, 1] = 5.0  # instance 7 has one confident pixel
+    instances = torch.zeros(2, 4, 5, dtype=torch.long)
+    instances[0, 0, :2] = 7
+    instances[0, 3, 3:] = 9001  # ids need not be consecutive
+    instances[1, 1, 1] = 3
+    soft = torch.nn.functional.softplus
+    terms = instance_peak_terms(logits, instances)
+    assert sorted(terms.tolist()) == pytest.approx(
+        sorted([float(soft(torch.tensor(-5.0))), float(soft(torch.tensor(3.0)))] +
+               [float(soft(torch.tensor(3.0)))]))
+    x = logits.clone().requires_grad_()
+    instance_peak_loss(x, instances).backward()
+    # only each instance's highest pixel is pushed, up (ties share the push)
+    assert x.grad[0, 0, 0, 1] < 0 and x.grad[0, 0, 0, 0] == 0 and x.grad[1, 0, 1, 1] < 0
+    assert (x.grad[instances[:, None] == 0] == 0).all()
+    # a confident pixel per instance makes the term vanish; the background costs nothing
+    sure = torch.where(instances[:, None] > 0, 8.0, -8.0)
+    assert float(instance_peak_loss(sure, instances)) < 1e-3
+    none = torch.zeros_like(instances)
+    y = logits.clone().requires_grad_()
+    empty = instance_peak_loss(y, none)
+    empty.backward()
+    assert float(empty.detach()) == 0.0 and (y.grad == 0).all()
+    target = (instances > 0).float()[:, None]
+    assert float(placement_loss(logits, target, peak_weight=2.0, instances=instances)) == \
+        pytest.approx(float(dice_loss(logits, target) +
+                            2.0 * instance_peak_loss(logits, instances)))
+    with pytest.raises(ValueError, match="instance map"):
+        instance_peak_terms(logits, instances[:, :3])
+    with pytest.raises(ValueError, match="peak_weight needs"):
+        placement_loss(logits, target, peak_weight=1.0)
+
+
 @pytest.mark.parametrize("field, value", [("lr", -1), ("batch_size", 0), ("epochs", 0),
                                           ("dice", "pixel"), ("balance", "class"),
                                           ("bce_weight", -0.5), ("lr", float("nan")),
+                                          ("peak_weight", -1.0),
                                           ("batch_size", True), ("lr", "fast"),
                                           ("precision", "fp16")])
 def test_bad_config_values_name_their_field(field, value):
@@ -151,6 +190,33 @@ def test_learning_rate_warms_up_then_follows_the_schedule():
     assert learning_rate(45, s, 110) == pytest.approx(0.25)
 
 
+def test_a_preloaded_train_split_keeps_its_target_instances_in_a_byte(tiny_data):
+    source = SPDataset(tiny_data, "train", size=(48, 64), targets_only=True)
+    plain = InMemorySplit(source, range(len(source)), augment=False, seed=0)
+    for i in range(len(source)):
+        item, raw = plain[i], source[i]["target_instances"]
+        assert item["target_instances"].dtype == torch.uint8
+        assert torch.equal(item["target"], (raw > 0).float())
+        pairs = set(zip(raw.flatten().tolist(), item["target_instances"].flatten().tolist()))
+        assert len(pairs) == len(raw.unique())  # renumbered one to one, 0 kept as 0
+        assert {new for old, new in pairs} == set(range(len(pairs)))
+    moved = InMemorySplit(source, range(len(source)), augment=True, seed=0)
+    for i in range(2 * len(source)):
+        item = moved[i]
+        assert torch.equal(item["target"], (item["target_instances"] > 0).float())
+    many = source[0]
+    many["target_instances"] = torch.arange(48 * 64).reshape(48, 64)
+
+    class Many:
+        split = "train"
+
+        def __getitem__(self, i):
+            return many
+
+    with pytest.raises(DatasetError, match="target instances in one sample"):
+        InMemorySplit(Many(), [0], augment=False, seed=0)
+
+
 def test_a_few_steps_lower_the_loss_on_a_fixed_batch():
     torch.manual_seed(0)
     model = CLIPUNet(MODEL).train()
@@ -179,10 +245,11 @@ def run(tiny_data, tmp_path_factory):
     return train(_config(tiny_data, tmp_path_factory.mktemp("run") / "run"), progress=False)
 
 
-# The new recipe: frozen pretrained encoder, category-balanced epochs, batch dice and a
-# positive-weighted focal BCE.
+# The new recipe: frozen pretrained encoder, category-balanced epochs, batch dice, a
+# positive-weighted focal BCE and the instance-peak term.
 RECIPE = dict(model=replace(MODEL, encoder="efficientnet-lite0"), balance="category",
-              dice="batch", bce_weight=0.5, bce_pos_weight=4.0, focal_gamma=1.0)
+              dice="batch", bce_weight=0.5, bce_pos_weight=4.0, focal_gamma=1.0,
+              peak_weight=0.5)
 
 
 @pytest.fixture(scope="module")
