@@ -1,0 +1,30 @@
+# The control of continue_peak.yaml: the same epoch from the shipped model, the same seed and
+# draws, without the instance-peak term.
+# sp-drake train --config models/sp_default/continue_plain.yaml --init models/sp_default
+data: data/sp_rich
+out: runs/continue_plain
+model:
+  encoder: efficientnet-lite2
+  text_encoder: sentence
+  input_size: [192, 256]
+  decoder_scale: 0.25
+batch_size: 16
+epochs: 1
+optimizer: adamw
+lr: 0.0003
+weight_decay: 0.0001
+schedule: cosine
+warmup_steps: 100
+grad_clip: 1.0
+dice: batch
+bce_weight: 1.0
+bce_pos_weight: 3.0
+balance: category
+targets_only: true
+seed: 2
+precision: auto
+augment: true
+preload: true
+num_workers: 0
+val_limit: 400
+checkpoint_every: 500
