@@ -27,7 +27,6 @@ from collections.abc import Sequence
 from dataclasses import asdict, replace
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 import torch.distributed as dist
@@ -40,6 +39,7 @@ from sp_drake.data.augment import AugmentConfig, augment
 from sp_drake.data.dataset import SPDataset
 from sp_drake.errors import CheckpointError, ConfigError, DatasetError
 from sp_drake.files import atomic_write_bytes, atomic_write_text
+from sp_drake.metrics import score_regions
 from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, read_model, use_bf16,
                                            write_model)
 from sp_drake.training_config import BALANCE_MODES, TrainConfig
@@ -121,32 +121,8 @@ def _numbered_bytes(instances: torch.Tensor) -> torch.Tensor:
     return numbered.to(torch.uint8)
 
 
-def _region_scorer():
-    """`sp_drake.metrics.score_regions` when present, else a minimal paper-mode scorer."""
-    try:
-        from sp_drake.metrics import score_regions
-        return lambda prob, gt: score_regions(prob, gt)
-    except ImportError:
-        return _minimal_score
-
-
-def _minimal_score(prob: np.ndarray, gt: np.ndarray):
-    """Paper mode: 8-connected predicted regions, hit when IoP >= 0.5 (precision, recall)."""
-    n, comp = cv2.connectedComponents((prob > 0.5).astype(np.uint8), connectivity=8)
-    ids = np.unique(gt[gt > 0])
-    hits = np.zeros((n - 1, len(ids)), bool)
-    for p in range(1, n):
-        region = comp == p
-        hits[p - 1] = [(gt[region] == g).sum() >= 0.5 * region.sum() for g in ids]
-    tp, fp = int(hits.any(0).sum()), int((~hits.any(1)).sum())
-    precision = tp / (tp + fp) if n > 1 else float("nan")
-    recall = tp / len(ids) if len(ids) else float("nan")
-    return type("Score", (), {"precision": precision, "recall": recall})
-
-
 def validate(model: CLIPUNet, val: InMemorySplit, *, batch_size: int, bf16: bool) -> dict:
     """Mean val dice loss, TrP, RSP and RSR (means over the images where each is defined)."""
-    score = _region_scorer()
     model.eval()
     losses, trp, rsp, rsr = [], [], [], []
     with torch.no_grad(), torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
@@ -161,9 +137,9 @@ def validate(model: CLIPUNet, val: InMemorySplit, *, batch_size: int, bf16: bool
                 target = s["target_instances"].numpy()
                 losses.append(float(dice_loss(lg[None], torch.from_numpy(target > 0)[None])))
                 prob = torch.sigmoid(lg[0]).numpy()
-                trp.append(score(prob, target).precision)
+                trp.append(score_regions(prob, target).precision)
                 if s["category"] not in FLOOR_OBJECTS:  # no receptacle: no RSP / RSR
-                    r = score(prob, s["surfaces"].numpy())
+                    r = score_regions(prob, s["surfaces"].numpy())
                     rsp.append(r.precision)
                     rsr.append(r.recall)
     return {"val_loss": _mean(losses), "val_trp": _mean(trp), "val_rsp": _mean(rsp),
