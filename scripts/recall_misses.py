@@ -1,0 +1,76 @@
+"""Where target recall is lost: every target instance of every N-th image of a split,
+sorted by what the model's map does there. `silent`: no pixel of the map over 0.5 inside
+the instance; `seen, missed`: pixels over 0.5 inside it, but no predicted region (peak
+regions at the placer's fraction) lies at least half on it; `hit`: a region does (the
+metric's hit). Counted per category and for small (< 400 px) and large instances, so a
+training change can be aimed at the share it can move.
+
+    .venv/bin/python scripts/recall_misses.py --data data/sp_rich --split val --every 6 \
+        [--checkpoint models/sp_default] --out reports/recall_misses_val.json
+"""
+
+import argparse
+import json
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from sp_drake.data.dataset import SPDataset
+from sp_drake.files import atomic_write_text
+from sp_drake.metrics import score_regions
+from sp_drake.perception.peak_regions import THRESHOLD, peak_regions
+from sp_drake.perception.placer import SemanticPlacer
+
+SMALL_PX = 400
+OUTCOMES = ("hit", "seen, missed", "silent")
+
+
+def instance_outcome(raw: np.ndarray, decoded: np.ndarray, instance: np.ndarray) -> str:
+    """What the map does at one target instance (a boolean mask)."""
+    if not (raw[instance] > THRESHOLD).any():
+        return "silent"
+    return "hit" if score_regions(decoded, instance.astype(np.int32)).tp else "seen, missed"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", required=True)
+    parser.add_argument("--split", default="val", choices=["val", "test"])
+    parser.add_argument("--checkpoint", default=None)
+    parser.add_argument("--peak-fraction", type=float, default=0.9)
+    parser.add_argument("--every", type=int, default=1, help="use every N-th sample")
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args()
+
+    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0)
+    dataset = SPDataset(args.data, args.split)
+    by_category, by_size = {}, {"small": Counter(), "large": Counter()}
+    for i in tqdm(range(0, len(dataset), args.every), unit="img"):
+        sample = dataset.raw(i)
+        ids = np.unique(sample.target[sample.target > 0])
+        if not len(ids):
+            continue
+        raw = placer.predict(sample.rgb, sample.category)
+        decoded = peak_regions(raw, args.peak_fraction)
+        for g in ids:
+            instance = sample.target == g
+            outcome = instance_outcome(raw, decoded, instance)
+            by_category.setdefault(sample.category, Counter())[outcome] += 1
+            by_size["small" if instance.sum() < SMALL_PX else "large"][outcome] += 1
+    total = sum(by_size.values(), Counter())
+    result = {"data": str(args.data), "split": args.split, "every": args.every,
+              "checkpoint": args.checkpoint or "models/sp_default",
+              "peak_fraction": args.peak_fraction, "instances": sum(total.values()),
+              "all": {k: total[k] for k in OUTCOMES},
+              "by_size": {s: {k: c[k] for k in OUTCOMES} for s, c in by_size.items()},
+              "by_category": {cat: {k: c[k] for k in OUTCOMES}
+                              for cat, c in sorted(by_category.items())}}
+    print(json.dumps({k: result[k] for k in ("instances", "all", "by_size")}))
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(args.out, json.dumps(result, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()

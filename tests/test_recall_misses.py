@@ -1,0 +1,44 @@
+"""scripts/recall_misses.py sorts each target instance by what the map does there."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+
+SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "recall_misses.py"
+spec = importlib.util.spec_from_file_location("recall_misses", SCRIPT)
+recall_misses = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(recall_misses)
+
+
+def _instance():
+    mask = np.zeros((20, 20), bool)
+    mask[5:10, 5:10] = True
+    return mask
+
+
+def test_no_pixel_over_the_threshold_inside_is_silent():
+    raw = np.full((20, 20), 0.4, np.float32)
+    raw[15:, 15:] = 0.9  # a region elsewhere does not make the instance seen
+    assert recall_misses.instance_outcome(raw, raw, _instance()) == "silent"
+
+
+def test_a_region_mostly_on_the_instance_is_a_hit():
+    raw = np.zeros((20, 20), np.float32)
+    raw[6:9, 6:9] = 0.8
+    assert recall_misses.instance_outcome(raw, raw, _instance()) == "hit"
+
+
+def test_a_region_spilling_over_the_instance_is_seen_but_missed():
+    raw = np.zeros((20, 20), np.float32)
+    raw[5:10, 5:10] = 0.8
+    raw[:, 12:] = 0.8  # the instance's region is joined to a larger one off it
+    raw[7, 10:12] = 0.8
+    assert recall_misses.instance_outcome(raw, raw, _instance()) == "seen, missed"
+
+
+def test_the_decoded_map_decides_the_hit():
+    raw = np.zeros((20, 20), np.float32)
+    raw[5:10, 5:10] = 0.8
+    decoded = np.zeros_like(raw)  # the decoding dropped the region
+    assert recall_misses.instance_outcome(raw, decoded, _instance()) == "seen, missed"
