@@ -1,6 +1,6 @@
 # The shipped model trained one epoch more with the instance-peak term (peak_weight): each
 # target instance's highest logit pushed over 0.5, aimed at the targets whose map never
-# crosses the threshold. continue_plain.yaml is the same epoch without the term (the control).
+# crosses the threshold. Far behind the shipped model on val (MODEL_CARD.md): not kept.
 # sp-drake train --config models/sp_default/continue_peak.yaml --init models/sp_default
 data: data/sp_rich
 out: runs/continue_peak
