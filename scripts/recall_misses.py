@@ -20,7 +20,7 @@ from tqdm import tqdm
 from sp_drake.data.dataset import SPDataset
 from sp_drake.files import atomic_write_text
 from sp_drake.metrics import score_regions
-from sp_drake.perception.peak_regions import THRESHOLD, peak_regions
+from sp_drake.perception.peak_regions import THRESHOLD, check_peak_fraction, peak_regions
 from sp_drake.perception.placer import SemanticPlacer
 
 SMALL_PX = 400
@@ -43,6 +43,7 @@ def main() -> None:
     parser.add_argument("--every", type=int, default=1, help="use every N-th sample")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
+    fraction = check_peak_fraction(args.peak_fraction)
 
     placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0)
     dataset = SPDataset(args.data, args.split)
@@ -53,7 +54,7 @@ def main() -> None:
         if not len(ids):
             continue
         raw = placer.predict(sample.rgb, sample.category)
-        decoded = peak_regions(raw, args.peak_fraction)
+        decoded = peak_regions(raw, fraction)
         for g in ids:
             instance = sample.target == g
             outcome = instance_outcome(raw, decoded, instance)
