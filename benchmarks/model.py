@@ -11,7 +11,8 @@ same run (medians over timed calls after warm-up):
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
   input, the decoder width of models/sp_default), its BatchNorm folded (as the placer runs)
-  against the unfolded model.
+  against the unfolded model; and the folded fp32 network alone, channels_last (as the
+  placer runs it) against the default layout.
 Writes benchmarks/results/model.json.
 
     .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]
@@ -19,6 +20,7 @@ Writes benchmarks/results/model.json.
 """
 
 import argparse
+import copy
 import json
 import os
 import statistics
@@ -37,7 +39,8 @@ from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, cpu_has_bf16, 
                                            read_model_config)
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
 from sp_drake.perception.peak_regions import peak_regions  # noqa: E402
-from sp_drake.perception.placer import DEFAULT_MODEL, PEAK_FRACTION, SemanticPlacer  # noqa: E402
+from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_FRACTION, PEAK_MARGIN,  # noqa: E402
+                                        SemanticPlacer)
 from sp_drake.training import dice_loss  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
 
@@ -181,9 +184,35 @@ def peak_regions_seconds(frames: int) -> list[float]:
     times = []
     for _ in range(WARMUP + frames):
         t0 = time.perf_counter()
-        peak_regions(prob, PEAK_FRACTION)
+        peak_regions(prob, PEAK_FRACTION, PEAK_MARGIN)
         times.append(time.perf_counter() - t0)
     return times[WARMUP:]
+
+
+def layout_rows(frames: int, scale: float) -> list[dict]:
+    """The placer's folded fp32 network alone, channels_last (as the placer runs it)
+    against the default layout, timed alternately on one input."""
+    placer = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale), precision="fp32")
+    nets = {"channels_last": placer.model,
+            "contiguous": copy.deepcopy(placer.model).to(memory_format=torch.contiguous_format)}
+    x = torch.rand(1, 3, *PLACER_INPUT)
+    inputs = {"channels_last": x.contiguous(memory_format=torch.channels_last),
+              "contiguous": x}
+    condition = placer.model.text.encode(["cushion"])
+    times = {k: [] for k in nets}
+    with torch.inference_mode():
+        for i in range(WARMUP + max(4, frames)):
+            for k, net in nets.items():
+                t0 = time.perf_counter()
+                net(inputs[k], condition)
+                if i >= WARMUP:
+                    times[k].append(time.perf_counter() - t0)
+    rows = []
+    for k, t in times.items():
+        rows.append({"part": "network_layout", "input": list(PLACER_INPUT), "precision": "fp32",
+                     "layout": k, "ms_per_frame": round(1e3 * statistics.median(t), 1)})
+        print(f"network alone fp32 {k}: {rows[-1]['ms_per_frame']:6.1f} ms/frame")
+    return rows
 
 
 def shipped_decoder_scale() -> float:
@@ -219,9 +248,11 @@ def measure_placer(args, modes) -> list[dict]:
             print(f"placer {PLACER_ENCODER} {PLACER_FRAME[0]}x{PLACER_FRAME[1]} frame "
                   f"({PLACER_INPUT[0]}x{PLACER_INPUT[1]} input) {mode} {kind}: "
                   f"{row['ms_per_frame']:6.1f} ms/frame")
+    rows += layout_rows(args.frames, scale)
     decoding = round(1e3 * statistics.median(peak_regions_seconds(10 * args.frames)), 2)
     rows.append({"part": "peak_regions", "frame": list(PLACER_FRAME),
-                 "peak_fraction": PEAK_FRACTION, "ms_per_frame": decoding})
+                 "peak_fraction": PEAK_FRACTION, "peak_margin": PEAK_MARGIN,
+                 "ms_per_frame": decoding})
     print(f"peak regions alone, {PLACER_FRAME[0]}x{PLACER_FRAME[1]}: {decoding} ms/frame")
     return rows
 

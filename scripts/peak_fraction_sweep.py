@@ -1,12 +1,13 @@
-"""How the placer's peak fraction (`perception/peak_regions.py`) moves the paper's metrics:
-the model runs once per image, then each fraction's decoding is scored. Also gives the
-median area of the predicted regions against that of the objects' own masks, the rule the
-shipped fraction was chosen by (on val: the highest fraction whose regions are still at
-least as large as the objects). On test, give only the fraction chosen and 0 (the raw map).
+"""How the placer's peak decoding (`perception/peak_regions.py`) moves the paper's metrics:
+the model runs once per image, then each decoding is scored: each peak fraction (no
+margin), then each peak margin in logits (no fraction). Also gives the median area of the
+predicted regions against that of the objects' own masks, the rule the shipped decoding
+was chosen by (on val: the tightest cut whose regions are still at least as large as the
+objects). On test, give only the decoding chosen and 0 (the raw map).
 
     .venv/bin/python scripts/peak_fraction_sweep.py --data data/sp_rich --split val \
         [--checkpoint models/sp_default] [--fractions 0 0.7 0.8 0.85 0.9 0.95] \
-        [--every 1] --out reports/peak_fraction_val.json
+        [--margins 1.5 2 2.5] [--every 1] --out reports/peak_fraction_val.json
 """
 
 import argparse
@@ -37,35 +38,37 @@ def main() -> None:
     parser.add_argument("--checkpoint", default=None)
     parser.add_argument("--fractions", type=float, nargs="+",
                         default=[0.0, 0.7, 0.8, 0.85, 0.9, 0.95])
+    parser.add_argument("--margins", type=float, nargs="*", default=[],
+                        help="peak margins in logits, each scored without a fraction")
     parser.add_argument("--every", type=int, default=1, help="score every N-th sample")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
 
-    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0)
+    decodings = [(f, 0.0) for f in args.fractions] + [(0.0, m) for m in args.margins]
+    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
     dataset = SPDataset(args.data, args.split)
-    runs = {f: Evaluation(method="clip-unet", mode="paper", threshold=0.5)
-            for f in args.fractions}
-    areas = {f: [] for f in args.fractions}
+    runs = {d: Evaluation(method="clip-unet", mode="paper", threshold=0.5) for d in decodings}
+    areas = {d: [] for d in decodings}
     object_areas = []
     for i in tqdm(range(0, len(dataset), args.every), unit="img"):
         sample = dataset.raw(i)
         raw = placer.predict(sample.rgb, sample.category)
         object_areas += np.unique(sample.target[sample.target > 0],
                                   return_counts=True)[1].tolist()
-        for f in args.fractions:
-            prob = peak_regions(raw, f)
-            runs[f].results.append(score_sample(prob, sample))
-            areas[f] += region_areas(prob)
+        for d in decodings:
+            prob = peak_regions(raw, *d)
+            runs[d].results.append(score_sample(prob, sample))
+            areas[d] += region_areas(prob)
     rows = []
-    for f in args.fractions:
-        figures = runs[f].figures()
-        rows.append({"peak_fraction": f, "images": len(runs[f].results),
+    for d in decodings:
+        figures = runs[d].figures()
+        rows.append({"peak_fraction": d[0], "peak_margin": d[1], "images": len(runs[d].results),
                      **{k: round(100 * v["mean"], 1) if v["mean"] is not None else None
                         for k, v in figures.items()},
-                     "regions": len(areas[f]),
-                     "median_region_px": float(np.median(areas[f])) if areas[f] else None,
+                     "regions": len(areas[d]),
+                     "median_region_px": float(np.median(areas[d])) if areas[d] else None,
                      "ci95": {k: v["ci95"] for k, v in figures.items()},
-                     "per_category": runs[f].per_category()})
+                     "per_category": runs[d].per_category()})
         print({k: v for k, v in rows[-1].items() if k not in ("per_category", "ci95")})
     result = {"data": str(args.data), "split": args.split,
               "checkpoint": args.checkpoint or "models/sp_default",

@@ -3,10 +3,12 @@ sorted by what the model's map does there. `silent`: no pixel of the map over 0.
 the instance; `seen, missed`: pixels over 0.5 inside it, but no predicted region (peak
 regions at the placer's fraction) lies at least half on it; `hit`: a region does (the
 metric's hit). Counted per category and for small (< 400 px) and large instances, so a
-training change can be aimed at the share it can move.
+training change can be aimed at the share it can move. The peak decoding is the placer's
+unless `--peak-fraction` / `--peak-margin` say otherwise.
 
     .venv/bin/python scripts/recall_misses.py --data data/sp_rich --split val --every 6 \
-        [--checkpoint models/sp_default] --out reports/recall_misses_val.json
+        [--checkpoint models/sp_default] [--peak-fraction F] [--peak-margin M] \
+        --out reports/recall_misses_val.json
 """
 
 import argparse
@@ -20,8 +22,9 @@ from tqdm import tqdm
 from sp_drake.data.dataset import SPDataset
 from sp_drake.files import atomic_write_text
 from sp_drake.metrics import score_regions
-from sp_drake.perception.peak_regions import THRESHOLD, check_peak_fraction, peak_regions
-from sp_drake.perception.placer import SemanticPlacer
+from sp_drake.perception.peak_regions import (THRESHOLD, check_peak_fraction, check_peak_margin,
+                                               peak_regions)
+from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGIN, SemanticPlacer
 
 SMALL_PX = 400
 OUTCOMES = ("hit", "seen, missed", "silent")
@@ -39,13 +42,15 @@ def main() -> None:
     parser.add_argument("--data", required=True)
     parser.add_argument("--split", default="val", choices=["val", "test"])
     parser.add_argument("--checkpoint", default=None)
-    parser.add_argument("--peak-fraction", type=float, default=0.9)
+    parser.add_argument("--peak-fraction", type=float, default=PEAK_FRACTION)
+    parser.add_argument("--peak-margin", type=float, default=PEAK_MARGIN)
     parser.add_argument("--every", type=int, default=1, help="use every N-th sample")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     fraction = check_peak_fraction(args.peak_fraction)
+    margin = check_peak_margin(args.peak_margin)
 
-    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0)
+    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
     dataset = SPDataset(args.data, args.split)
     by_category, by_size = {}, {"small": Counter(), "large": Counter()}
     for i in tqdm(range(0, len(dataset), args.every), unit="img"):
@@ -54,7 +59,7 @@ def main() -> None:
         if not len(ids):
             continue
         raw = placer.predict(sample.rgb, sample.category)
-        decoded = peak_regions(raw, fraction)
+        decoded = peak_regions(raw, fraction, margin)
         for g in ids:
             instance = sample.target == g
             outcome = instance_outcome(raw, decoded, instance)
@@ -63,7 +68,7 @@ def main() -> None:
     total = sum(by_size.values(), Counter())
     result = {"data": str(args.data), "split": args.split, "every": args.every,
               "checkpoint": args.checkpoint or "models/sp_default",
-              "peak_fraction": args.peak_fraction, "instances": sum(total.values()),
+              "peak_fraction": fraction, "peak_margin": margin, "instances": sum(total.values()),
               "all": {k: total[k] for k in OUTCOMES},
               "by_size": {s: {k: c[k] for k in OUTCOMES} for s, c in by_size.items()},
               "by_category": {cat: {k: c[k] for k in OUTCOMES}

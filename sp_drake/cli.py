@@ -372,18 +372,26 @@ def _esp_episodes(args) -> int:
 
 
 def _peak_option(args) -> dict:
-    """clip-unet's `peak_fraction` when the command line sets it (else the placer's own)."""
-    from sp_drake.perception.peak_regions import check_peak_fraction
+    """clip-unet's `peak_fraction` and `peak_margin` where the command line sets them (else
+    the placer's own)."""
+    from sp_drake.perception.peak_regions import check_peak_fraction, check_peak_margin
 
-    if args.peak_fraction is None:
-        return {}
-    return {"peak_fraction": check_peak_fraction(args.peak_fraction)}
+    options = {}
+    if args.peak_fraction is not None:
+        options["peak_fraction"] = check_peak_fraction(args.peak_fraction)
+    if args.peak_margin is not None:
+        options["peak_margin"] = check_peak_margin(args.peak_margin)
+    return options
 
 
 def _add_peak_flag(parser) -> None:
     parser.add_argument("--peak-fraction", type=float, default=None,
                         help="clip-unet: keep, in each region over 0.5, the pixels within "
-                             "this fraction of its peak (default 0.9; 0: every pixel)")
+                             "this fraction of its peak probability (default 0: off)")
+    parser.add_argument("--peak-margin", type=float, default=None,
+                        help="clip-unet: keep, in each region over 0.5, the pixels whose "
+                             "logit is within this margin of its peak's (default 2; "
+                             "0: off; both 0: every pixel)")
 
 
 def _esp_options(args) -> dict:
@@ -405,11 +413,11 @@ def _esp_run(args) -> int:
     _at_least(args, 1, "limit")
     _at_least(args, 0, "seed")
     executor = _executor(args)
+    options = _esp_options(args)  # a bad flag fails before any file is read
     episodes = load_episodes(args.episodes)
     if args.limit is not None:
         episodes.episodes = episodes.episodes[:args.limit]
     config = load_esp_config(args.config) if args.config else EspConfig()
-    options = _esp_options(args)
     run_batch(episodes, method_name=args.sp_method, out=args.out, method_options=options,
               executor=executor, config=config,
               progress=not args.quiet and sys.stderr.isatty())

@@ -38,6 +38,8 @@ def _error(capsys) -> str:
      "peak_fraction 1.5: expected a number in [0, 1)"),
     (["predict", "--image", "i.png", "--object", "book", "--out", "o/p.png",
       "--peak-fraction", "-1"], "peak_fraction -1.0"),
+    (["esp", "run", "--episodes", "e.yaml", "--sp-method", "clip-unet", "--out", "o",
+      "--peak-margin", "-2"], "peak_margin -2.0: expected a finite number >= 0"),
 ])
 def test_bad_flags_are_one_line_and_exit_2(tmp_path, monkeypatch, capsys, args, message):
     monkeypatch.chdir(tmp_path)

@@ -2,13 +2,22 @@
 
 A model trained with dice + BCE spreads its probability over the whole surface an object
 may go on, with a peak where it fits best: thresholded at 0.5, a region often covers a
-table top many times the object's size, so it is no single placement. Keeping, in each
-region over the threshold, only the pixels within `peak_fraction` of that region's peak
-turns every region into a blob around its best place. At 0.9 (chosen on the val split of
-the shipped model's dataset) the blobs' median area is that of the objects' own masks.
-The pixels dropped are capped at the threshold, not zeroed: they are no longer predicted,
-and a consumer that looks lower (the eSP map's fallback) still sees them.
+table top many times the object's size, so it is no single placement. Each region over
+the threshold is therefore cut down to the pixels near that region's own peak, by either
+or both of two rules:
+- `peak_fraction`: the pixels of at least that fraction of the peak's probability;
+- `peak_margin`: the pixels whose logit is within that margin of the peak's logit. Where
+  the network is sure, its map is flat near 1 over a whole seat or table top and a
+  fraction of the peak keeps all of it; the logits under that plateau still rise to the
+  place the network rates best, and a margin in logits finds it.
+The placer's defaults were chosen on the val split of the shipped model's dataset, by the
+rule that the regions' median area stay at least that of the objects' own masks (the
+model card, "Peak regions"). The pixels dropped are capped at the threshold, not zeroed:
+they are no longer predicted, and a consumer that looks lower (the eSP map's fallback)
+still sees them.
 """
+
+import math
 
 import cv2
 import numpy as np
@@ -16,10 +25,11 @@ import numpy as np
 from sp_drake.errors import ConfigError
 
 THRESHOLD = 0.5  # the metrics' binarisation
+_BELOW_ONE = float(np.nextafter(np.float32(1), np.float32(0)))  # a peak of 1.0 has no logit
 
 
 def check_peak_fraction(value) -> float:
-    """`value` as a fraction in [0, 1) (0: no decoding), or a ConfigError."""
+    """`value` as a fraction in [0, 1) (0: no cut by fraction), or a ConfigError."""
     if isinstance(value, bool) or not isinstance(value, (int, float)) \
             or not 0.0 <= float(value) < 1.0:
         raise ConfigError(f"peak_fraction {value!r}: expected a number in [0, 1) "
@@ -27,11 +37,23 @@ def check_peak_fraction(value) -> float:
     return float(value)
 
 
-def peak_regions(prob: np.ndarray, peak_fraction: float) -> np.ndarray:
+def check_peak_margin(value) -> float:
+    """`value` as a margin in logits, finite and >= 0 (0: no cut by margin), or a
+    ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not 0.0 <= float(value) < math.inf:
+        raise ConfigError(f"peak_margin {value!r}: expected a finite number >= 0 "
+                          "(logits below the region's peak; 0 keeps every pixel)")
+    return float(value)
+
+
+def peak_regions(prob: np.ndarray, peak_fraction: float = 0.0,
+                 peak_margin: float = 0.0) -> np.ndarray:
     """`prob` (H x W float32) with each 8-connected region over THRESHOLD cut down to its
-    pixels of at least `peak_fraction` x the region's peak; the rest of the region is set
-    to THRESHOLD. A new array; `prob` is left as it was."""
-    if not peak_fraction:
+    pixels of at least `peak_fraction` x the region's peak probability and, with a
+    `peak_margin`, of a logit at least the peak's logit minus that margin; the rest of the
+    region is set to THRESHOLD. A new array; `prob` is left as it was."""
+    if not peak_fraction and not peak_margin:
         return prob.copy()
     above = prob > THRESHOLD
     n, regions = cv2.connectedComponents(above.view(np.uint8), connectivity=8)
@@ -40,5 +62,10 @@ def peak_regions(prob: np.ndarray, peak_fraction: float) -> np.ndarray:
     inside = np.flatnonzero(above)
     peaks = np.zeros(n, np.float32)  # scipy's labelled maximum took 35 ms a frame
     np.maximum.at(peaks, regions.ravel()[inside], prob.ravel()[inside])
-    dropped = above & (prob < peak_fraction * peaks[regions])
+    cut = peak_fraction * peaks.astype(np.float64)
+    if peak_margin:
+        top = np.clip(peaks.astype(np.float64), THRESHOLD, _BELOW_ONE)  # [0]: background
+        logit = np.log(top) - np.log1p(-top)
+        cut = np.maximum(cut, 1.0 / (1.0 + np.exp(peak_margin - logit)))
+    dropped = above & (prob < cut.astype(np.float32)[regions])
     return np.where(dropped, np.float32(THRESHOLD), prob).astype(np.float32)

@@ -2,7 +2,8 @@
 object name in, float32 placement probabilities at the image's size out. A model with the
 sentence text encoder takes any object name; the others take the trained categories and
 their aliases. Each region over 0.5 is cut down to the pixels near its peak
-(`peak_regions`; `peak_fraction=0` gives the network's probabilities as they are)."""
+(`peak_regions`; `peak_fraction=0, peak_margin=0` gives the network's probabilities as they
+are)."""
 
 import copy
 from dataclasses import asdict
@@ -14,18 +15,21 @@ import torch.nn.functional as F
 from sp_drake.errors import CheckpointError, ImageError, SPError
 from sp_drake.perception.bn_folding import fold_batchnorm
 from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
-from sp_drake.perception.peak_regions import check_peak_fraction, peak_regions
+from sp_drake.perception.peak_regions import (check_peak_fraction, check_peak_margin,
+                                               peak_regions)
 from sp_drake.shipped import shipped_model_dir
 
 DEFAULT_MODEL = shipped_model_dir(missing_ok=True)
-PEAK_FRACTION = 0.9  # chosen on val: regions as large as the objects' masks (peak_regions)
+# chosen on val: regions as large as the objects' masks (peak_regions)
+PEAK_FRACTION, PEAK_MARGIN = 0.0, 2.0
 
 
 class SemanticPlacer:
     name = "clip-unet"
 
     def __init__(self, model: CLIPUNet, *, source: str = "", precision: str = "auto",
-                 batch_size: int = 8, peak_fraction: float = PEAK_FRACTION):
+                 batch_size: int = 8, peak_fraction: float = PEAK_FRACTION,
+                 peak_margin: float = PEAK_MARGIN):
         # A copy with BatchNorm folded into the convolutions: the same function, faster
         # (most under bf16); `model` itself is left as it was and may go on training.
         self.model = fold_batchnorm(copy.deepcopy(model).eval())
@@ -33,11 +37,12 @@ class SemanticPlacer:
         self.bf16 = use_bf16(precision)
         self.batch_size = batch_size
         self.peak_fraction = check_peak_fraction(peak_fraction)
+        self.peak_margin = check_peak_margin(peak_margin)
         # bf16: weights cast once, not by autocast on every call (frozen weights are not
-        # in autocast's cast cache)
+        # in autocast's cast cache). channels_last in fp32 too: its depthwise convolutions
+        # took 0.69x the time of the default layout's (`benchmarks/model.py`, part placer)
         self.dtype = torch.bfloat16 if self.bf16 else torch.float32
-        if self.bf16:
-            self.model = self.model.to(dtype=self.dtype, memory_format=torch.channels_last)
+        self.model = self.model.to(dtype=self.dtype, memory_format=torch.channels_last)
 
     @staticmethod
     def has_default() -> bool:
@@ -58,7 +63,8 @@ class SemanticPlacer:
 
     def config(self) -> dict:
         return {"name": self.name, "checkpoint": self.source, "bf16": self.bf16,
-                "peak_fraction": self.peak_fraction, **asdict(self.model.config)}
+                "peak_fraction": self.peak_fraction,
+                "peak_margin": self.peak_margin, **asdict(self.model.config)}
 
     @property
     def open_vocabulary(self) -> bool:
@@ -82,15 +88,14 @@ class SemanticPlacer:
         for start in range(0, len(images), self.batch_size):
             chunk = images[start:start + self.batch_size]
             x = torch.stack([self._to_input(im) for im in chunk]).to(self.dtype)
-            if self.bf16:
-                x = x.contiguous(memory_format=torch.channels_last)
+            x = x.contiguous(memory_format=torch.channels_last)
             with torch.inference_mode():
                 logits = self.model(x, conditions[start:start + self.batch_size]).float()
             for im, lg in zip(chunk, logits):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
                                    align_corners=False)
                 prob = torch.sigmoid(lg[0, 0]).numpy().astype(np.float32)
-                out.append(peak_regions(prob, self.peak_fraction))
+                out.append(peak_regions(prob, self.peak_fraction, self.peak_margin))
         return out
 
     def _to_input(self, image: np.ndarray) -> torch.Tensor:

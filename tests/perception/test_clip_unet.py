@@ -168,16 +168,20 @@ def test_placer_batch_matches_single_predictions(placer):
 
 def test_placer_cuts_its_regions_down_to_their_peaks(placer):
     from sp_drake.perception.peak_regions import peak_regions
+    from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGIN
 
     image = np.random.default_rng(2).integers(0, 256, (48, 64, 3), dtype=np.uint8)
-    assert placer.peak_fraction == 0.9 and placer.config()["peak_fraction"] == 0.9
-    raw = SemanticPlacer.load(placer.source, precision="fp32",
-                              peak_fraction=0).predict(image, "book")
-    # an untrained model's map is nearly flat: only a fraction near 1 cuts it
-    decoded = SemanticPlacer.load(placer.source, precision="fp32",
-                                  peak_fraction=0.999).predict(image, "book")
-    assert 0 < (decoded > 0.5).sum() < (raw > 0.5).sum()
-    np.testing.assert_allclose(decoded, peak_regions(raw, 0.999), atol=1e-6)
+    assert (placer.peak_fraction, placer.peak_margin) == (PEAK_FRACTION, PEAK_MARGIN)
+    assert placer.config()["peak_margin"] == PEAK_MARGIN
+    raw = SemanticPlacer.load(placer.source, precision="fp32", peak_fraction=0,
+                              peak_margin=0).predict(image, "book")
+    # an untrained model's map is nearly flat: only a fraction near 1 or a tiny margin cuts it
+    for cut in ({"peak_fraction": 0.999, "peak_margin": 0}, {"peak_margin": 0.002}):
+        decoded = SemanticPlacer.load(placer.source, precision="fp32", **cut).predict(
+            image, "book")
+        assert 0 < (decoded > 0.5).sum() < (raw > 0.5).sum()
+        np.testing.assert_allclose(decoded, peak_regions(raw, cut.get("peak_fraction", 0.0),
+                                                         cut["peak_margin"]), atol=1e-6)
 
 
 def test_placer_rejects_bad_inputs(placer, tmp_path, monkeypatch):
