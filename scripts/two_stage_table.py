@@ -4,8 +4,8 @@ web-image recipe, `inpaint build --from-sim`), and the two-stage model (pretrain
 inpainted set, fine-tuned on the clean one); the clean-only model trained for the same
 extra steps is the fair partner of the two-stage one. Every model starts from the shipped
 recipe (`models/sp_default/train.yaml`) and is scored on the clean dataset's val split with
-the placer's decoding (`scripts/peak_fraction_sweep.py`, peak fraction 0.9, and 0: the map
-as it is).
+a peak fraction of 0.9 (`scripts/peak_fraction_sweep.py`; the placer's decoding when the
+model card's table was made) and 0 (the map as it is).
 
     .venv/bin/python scripts/two_stage_table.py --data data/sp_rich --scenes 30 \
         --steps 400 --finetune-steps 200 --out runs/two_stage
