@@ -1,7 +1,7 @@
 """Where target recall is lost: every target instance of every N-th image of a split,
 sorted by what the model's map does there. `silent`: no pixel of the map over 0.5 inside
 the instance; `seen, missed`: pixels over 0.5 inside it, but no predicted region (peak
-regions at the placer's fraction) lies at least half on it; `hit`: a region does (the
+regions, decoded as the placer does) lies at least half on it; `hit`: a region does (the
 metric's hit). Counted per category and for small (< 400 px) and large instances, so a
 training change can be aimed at the share it can move. The peak decoding is the placer's
 unless `--peak-fraction` / `--peak-margin` say otherwise.

@@ -39,8 +39,9 @@ class SemanticPlacer:
         self.peak_fraction = check_peak_fraction(peak_fraction)
         self.peak_margin = check_peak_margin(peak_margin)
         # bf16: weights cast once, not by autocast on every call (frozen weights are not
-        # in autocast's cast cache). channels_last in fp32 too: its depthwise convolutions
-        # took 0.69x the time of the default layout's (`benchmarks/model.py`, part placer)
+        # in autocast's cast cache). channels_last in fp32 too: the folded network took
+        # 0.80x the default layout's time on a CPU without bf16 (`benchmarks/model.py`,
+        # part placer)
         self.dtype = torch.bfloat16 if self.bf16 else torch.float32
         self.model = self.model.to(dtype=self.dtype, memory_format=torch.channels_last)
 
