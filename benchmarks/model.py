@@ -39,7 +39,7 @@ from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, cpu_has_bf16, 
                                            read_model_config)
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
 from sp_drake.perception.peak_regions import peak_regions  # noqa: E402
-from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_FRACTION, PEAK_MARGIN,  # noqa: E402
+from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_FRACTION, PEAK_MARGINS,  # noqa: E402
                                         SemanticPlacer)
 from sp_drake.training import dice_loss  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
@@ -184,7 +184,7 @@ def peak_regions_seconds(frames: int) -> list[float]:
     times = []
     for _ in range(WARMUP + frames):
         t0 = time.perf_counter()
-        peak_regions(prob, PEAK_FRACTION, PEAK_MARGIN)
+        peak_regions(prob, PEAK_FRACTION, PEAK_MARGINS["cushion"])
         times.append(time.perf_counter() - t0)
     return times[WARMUP:]
 
@@ -251,7 +251,7 @@ def measure_placer(args, modes) -> list[dict]:
     rows += layout_rows(args.frames, scale)
     decoding = round(1e3 * statistics.median(peak_regions_seconds(10 * args.frames)), 2)
     rows.append({"part": "peak_regions", "frame": list(PLACER_FRAME),
-                 "peak_fraction": PEAK_FRACTION, "peak_margin": PEAK_MARGIN,
+                 "peak_fraction": PEAK_FRACTION, "peak_margin": PEAK_MARGINS,
                  "ms_per_frame": decoding})
     print(f"peak regions alone, {PLACER_FRAME[0]}x{PLACER_FRAME[1]}: {decoding} ms/frame")
     return rows

@@ -24,7 +24,7 @@ from sp_drake.files import atomic_write_text
 from sp_drake.metrics import score_regions
 from sp_drake.perception.peak_regions import (THRESHOLD, check_peak_fraction, check_peak_margin,
                                                peak_regions)
-from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGIN, SemanticPlacer
+from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGINS, SemanticPlacer
 
 SMALL_PX = 400
 OUTCOMES = ("hit", "seen, missed", "silent")
@@ -43,12 +43,14 @@ def main() -> None:
     parser.add_argument("--split", default="val", choices=["val", "test"])
     parser.add_argument("--checkpoint", default=None)
     parser.add_argument("--peak-fraction", type=float, default=PEAK_FRACTION)
-    parser.add_argument("--peak-margin", type=float, default=PEAK_MARGIN)
+    parser.add_argument("--peak-margin", type=float, default=None,
+                        help="one margin for every category (default: the placer's own, "
+                             "per category)")
     parser.add_argument("--every", type=int, default=1, help="use every N-th sample")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
     fraction = check_peak_fraction(args.peak_fraction)
-    margin = check_peak_margin(args.peak_margin)
+    margin = None if args.peak_margin is None else check_peak_margin(args.peak_margin)
 
     placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
     dataset = SPDataset(args.data, args.split)
@@ -59,7 +61,8 @@ def main() -> None:
         if not len(ids):
             continue
         raw = placer.predict(sample.rgb, sample.category)
-        decoded = peak_regions(raw, fraction, margin)
+        decoded = peak_regions(raw, fraction,
+                               PEAK_MARGINS[sample.category] if margin is None else margin)
         for g in ids:
             instance = sample.target == g
             outcome = instance_outcome(raw, decoded, instance)
@@ -68,7 +71,8 @@ def main() -> None:
     total = sum(by_size.values(), Counter())
     result = {"data": str(args.data), "split": args.split, "every": args.every,
               "checkpoint": args.checkpoint or "models/sp_default",
-              "peak_fraction": fraction, "peak_margin": margin, "instances": sum(total.values()),
+              "peak_fraction": fraction,
+              "peak_margin": PEAK_MARGINS if margin is None else margin, "instances": sum(total.values()),
               "all": {k: total[k] for k in OUTCOMES},
               "by_size": {s: {k: c[k] for k in OUTCOMES} for s, c in by_size.items()},
               "by_category": {cat: {k: c[k] for k in OUTCOMES}

@@ -390,8 +390,9 @@ def _add_peak_flag(parser) -> None:
                              "this fraction of its peak probability (default 0: off)")
     parser.add_argument("--peak-margin", type=float, default=None,
                         help="clip-unet: keep, in each region over 0.5, the pixels whose "
-                             "logit is within this margin of its peak's (default 2; "
-                             "0: off; both 0: every pixel)")
+                             "logit is within this margin of its peak's, for every object "
+                             "(default: a margin per category, 1.25 to 2.5; 0: off; both 0: "
+                             "every pixel)")
 
 
 def _esp_options(args) -> dict:

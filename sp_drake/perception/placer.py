@@ -2,26 +2,54 @@
 object name in, float32 placement probabilities at the image's size out. A model with the
 sentence text encoder takes any object name; the others take the trained categories and
 their aliases. Each region over 0.5 is cut down to the pixels near its peak
-(`peak_regions`; `peak_fraction=0, peak_margin=0` gives the network's probabilities as they
-are)."""
+(`peak_regions`), by a margin in logits that depends on the object: regions for small
+objects are cut tighter. `peak_fraction=0, peak_margin=0` gives the network's probabilities
+as they are."""
 
 import copy
+from collections.abc import Mapping
 from dataclasses import asdict
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
-from sp_drake.errors import CheckpointError, ImageError, SPError
+from sp_drake.errors import CategoryError, CheckpointError, ConfigError, ImageError, SPError
 from sp_drake.perception.bn_folding import fold_batchnorm
 from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
 from sp_drake.perception.peak_regions import (check_peak_fraction, check_peak_margin,
                                                peak_regions)
+from sp_drake.perception.text_encoders import nearest_category
 from sp_drake.shipped import shipped_model_dir
+from sp_drake.vocabulary import OBJECT_CATEGORIES, check_object_category
 
 DEFAULT_MODEL = shipped_model_dir(missing_ok=True)
-# chosen on val: regions as large as the objects' masks (peak_regions)
-PEAK_FRACTION, PEAK_MARGIN = 0.0, 2.0
+# Chosen on val, per category (model card, "Peak regions"): the tightest margin whose
+# regions are as large as a typical object's mask, or as the category's own objects'
+# where those are smaller (books, alarm clocks, cushions).
+PEAK_FRACTION = 0.0
+PEAK_MARGINS = {"alarm clock": 2.0, "book": 1.25, "cushion": 2.5, "laptop": 2.0,
+                "potted plant": 2.0, "table lamp": 1.75, "toaster": 1.25, "trash can": 2.0,
+                "vase": 2.0}
+
+
+def check_peak_margins(value) -> float | dict[str, float]:
+    """`value` as one margin for every object (a number) or as a margin per trained
+    category (a mapping naming each of them once, synonyms allowed), or a ConfigError."""
+    if not isinstance(value, Mapping):
+        return check_peak_margin(value)
+    margins = {}
+    for name, margin in value.items():
+        try:
+            category = check_object_category(name)
+        except CategoryError as error:
+            raise ConfigError(f"peak_margin: {error}") from None
+        if category in margins:
+            raise ConfigError(f"peak_margin: {category!r} is given twice")
+        margins[category] = check_peak_margin(margin)
+    if missing := [c for c in OBJECT_CATEGORIES if c not in margins]:
+        raise ConfigError(f"peak_margin: no margin for {', '.join(missing)}")
+    return margins
 
 
 class SemanticPlacer:
@@ -29,7 +57,7 @@ class SemanticPlacer:
 
     def __init__(self, model: CLIPUNet, *, source: str = "", precision: str = "auto",
                  batch_size: int = 8, peak_fraction: float = PEAK_FRACTION,
-                 peak_margin: float = PEAK_MARGIN):
+                 peak_margin: float | Mapping[str, float] = PEAK_MARGINS):
         # A copy with BatchNorm folded into the convolutions: the same function, faster
         # (most under bf16); `model` itself is left as it was and may go on training.
         self.model = fold_batchnorm(copy.deepcopy(model).eval())
@@ -37,7 +65,7 @@ class SemanticPlacer:
         self.bf16 = use_bf16(precision)
         self.batch_size = batch_size
         self.peak_fraction = check_peak_fraction(peak_fraction)
-        self.peak_margin = check_peak_margin(peak_margin)
+        self.peak_margin = check_peak_margins(peak_margin)
         # bf16: weights cast once, not by autocast on every call (frozen weights are not
         # in autocast's cast cache). channels_last in fp32 too: the folded network took
         # 0.80x the default layout's time on a CPU without bf16 (`benchmarks/model.py`,
@@ -72,6 +100,17 @@ class SemanticPlacer:
         """Whether any object name works, not only the trained categories and aliases."""
         return self.model.text.kind == "sentence"
 
+    def margin_for(self, name: str) -> float:
+        """The peak margin for the object named `name`: its category's, or for a name
+        outside the vocabulary the category nearest it in meaning."""
+        if not isinstance(self.peak_margin, dict):
+            return self.peak_margin
+        try:
+            category = check_object_category(name)
+        except CategoryError:
+            category = nearest_category(name)[0]
+        return self.peak_margin[category]
+
     def predict(self, image: np.ndarray, category: str, **context) -> np.ndarray:
         """float32 H x W probabilities for the object named `category` on `image` (H x W x 3
         uint8 RGB); the SP-method interface (context such as depth is not used)."""
@@ -83,6 +122,7 @@ class SemanticPlacer:
             raise SPError(f"{len(images)} images but {len(categories)} categories")
         images = [_checked_image(im) for im in images]
         conditions = self.model.text.encode(categories)
+        margins = [self.margin_for(name) for name in categories]
         if conditions.is_floating_point():
             conditions = conditions.to(self.dtype)
         out = []
@@ -92,11 +132,11 @@ class SemanticPlacer:
             x = x.contiguous(memory_format=torch.channels_last)
             with torch.inference_mode():
                 logits = self.model(x, conditions[start:start + self.batch_size]).float()
-            for im, lg in zip(chunk, logits):
+            for im, lg, margin in zip(chunk, logits, margins[start:start + self.batch_size]):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
                                    align_corners=False)
                 prob = torch.sigmoid(lg[0, 0]).numpy().astype(np.float32)
-                out.append(peak_regions(prob, self.peak_fraction, self.peak_margin))
+                out.append(peak_regions(prob, self.peak_fraction, margin))
         return out
 
     def _to_input(self, image: np.ndarray) -> torch.Tensor:

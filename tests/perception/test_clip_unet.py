@@ -168,11 +168,11 @@ def test_placer_batch_matches_single_predictions(placer):
 
 def test_placer_cuts_its_regions_down_to_their_peaks(placer):
     from sp_drake.perception.peak_regions import peak_regions
-    from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGIN
+    from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGINS
 
     image = np.random.default_rng(2).integers(0, 256, (48, 64, 3), dtype=np.uint8)
-    assert (placer.peak_fraction, placer.peak_margin) == (PEAK_FRACTION, PEAK_MARGIN)
-    assert placer.config()["peak_margin"] == PEAK_MARGIN
+    assert (placer.peak_fraction, placer.peak_margin) == (PEAK_FRACTION, PEAK_MARGINS)
+    assert placer.config()["peak_margin"] == PEAK_MARGINS
     raw = SemanticPlacer.load(placer.source, precision="fp32", peak_fraction=0,
                               peak_margin=0).predict(image, "book")
     # an untrained model's map is nearly flat: only a fraction near 1 or a tiny margin cuts it
@@ -182,6 +182,33 @@ def test_placer_cuts_its_regions_down_to_their_peaks(placer):
         assert 0 < (decoded > 0.5).sum() < (raw > 0.5).sum()
         np.testing.assert_allclose(decoded, peak_regions(raw, cut.get("peak_fraction", 0.0),
                                                          cut["peak_margin"]), atol=1e-6)
+
+
+def test_placer_margins_follow_the_object(placer):
+    from sp_drake.perception.peak_regions import peak_regions
+    from sp_drake.vocabulary import OBJECT_CATEGORIES
+
+    margins = {c: 0.0 for c in OBJECT_CATEGORIES if c != "book"} | {"Books": 0.002}
+    per_category = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=margins)
+    raw = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=0)
+    image = np.random.default_rng(2).integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    book, cushion = per_category.predict_batch([image, image], ["book", "cushions"])
+    np.testing.assert_allclose(book, peak_regions(raw.predict(image, "book"), 0, 0.002),
+                               atol=1e-6)
+    np.testing.assert_allclose(cushion, raw.predict(image, "cushion"), atol=1e-6)
+    assert per_category.margin_for("BOOKS") == 0.002 and per_category.margin_for("vase") == 0
+    assert raw.margin_for("book") == 0
+
+
+@pytest.mark.parametrize("margins, message", [
+    ({"book": 1.0}, "no margin for cushion, potted plant, vase"),
+    ({"spaceship": 1.0}, "unknown object category"),
+    ({"book": 1.0, "books": 2.0}, "given twice"),
+    ({"book": -1.0}, "finite number >= 0"),
+    ("wide", "finite number >= 0")])
+def test_placer_rejects_bad_margins(placer, margins, message):
+    with pytest.raises(ConfigError, match=message):
+        SemanticPlacer.load(placer.source, precision="fp32", peak_margin=margins)
 
 
 def test_placer_rejects_bad_inputs(placer, tmp_path, monkeypatch):
