@@ -10,9 +10,10 @@ same run (medians over timed calls after warm-up):
   image at 192x256), since the loop runs it in the same process (num_workers 0);
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
-  input, the decoder width of models/sp_default), its BatchNorm folded (as the placer runs)
-  against the unfolded model; and the folded fp32 network alone, channels_last (as the
-  placer runs it) against the default layout.
+  input, the decoder width of models/sp_default) as the placer runs it (BatchNorm folded,
+  the network a frozen TorchScript graph) against the same folded network run eagerly and
+  the unfolded one; and the folded fp32 network alone, channels_last (as the placer runs
+  it) against the default layout.
 Writes benchmarks/results/model.json.
 
     .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]
@@ -221,32 +222,38 @@ def shipped_decoder_scale() -> float:
 
 
 def measure_placer(args, modes) -> list[dict]:
-    """Folded and unfolded timed alternately per precision (the same load for both); the
-    frames include the decoding into peak regions, which is also timed alone."""
+    """The placer as it runs (BatchNorm folded, the frozen graph) against the same folded
+    network run eagerly and against the unfolded one, timed alternately per precision (the
+    same load for all); the frames include the decoding into peak regions, which is also
+    timed alone."""
     if PLACER_ENCODER not in ENCODER_CHANNELS:
         print(f"encoder {PLACER_ENCODER} not available: placer rows skipped")
         return []
     rows = []
     scale = shipped_decoder_scale()
     for mode in modes:
-        placer = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
-                                precision=mode)
+        variants = {("folded", "graph"): SemanticPlacer(
+            _model(PLACER_INPUT, False, PLACER_ENCODER, scale), precision=mode)}
+        eager = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
+                               precision=mode)
+        eager.network = eager.model
         unfolded = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
                                   precision=mode)
-        unfolded.model = _model(PLACER_INPUT, mode == "bf16", PLACER_ENCODER, scale).eval().to(
+        unfolded.network = _model(PLACER_INPUT, mode == "bf16", PLACER_ENCODER, scale).eval().to(
             unfolded.dtype)
-        times = {"folded": [], "unfolded": []}
+        variants |= {("folded", "eager"): eager, ("unfolded", "eager"): unfolded}
+        times = {k: [] for k in variants}
         for _ in range(max(1, args.frames // 4)):
-            times["folded"] += placer_seconds(placer, 4)
-            times["unfolded"] += placer_seconds(unfolded, 4)
-        for kind, t in times.items():
+            for k, placer in variants.items():
+                times[k] += placer_seconds(placer, 4)
+        for (kind, run), t in times.items():
             row = {"encoder": PLACER_ENCODER, "decoder_scale": scale,
                    "frame": list(PLACER_FRAME),
                    "input": list(PLACER_INPUT), "precision": mode, "batchnorm": kind,
-                   "ms_per_frame": round(1e3 * statistics.median(t), 1)}
+                   "run": run, "ms_per_frame": round(1e3 * statistics.median(t), 1)}
             rows.append(row)
             print(f"placer {PLACER_ENCODER} {PLACER_FRAME[0]}x{PLACER_FRAME[1]} frame "
-                  f"({PLACER_INPUT[0]}x{PLACER_INPUT[1]} input) {mode} {kind}: "
+                  f"({PLACER_INPUT[0]}x{PLACER_INPUT[1]} input) {mode} {kind} {run}: "
                   f"{row['ms_per_frame']:6.1f} ms/frame")
     rows += layout_rows(args.frames, scale)
     decoding = round(1e3 * statistics.median(peak_regions_seconds(10 * args.frames)), 2)

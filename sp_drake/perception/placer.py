@@ -7,6 +7,7 @@ objects are cut tighter. `peak_fraction=0, peak_margin=0` gives the network's pr
 as they are."""
 
 import copy
+import warnings
 from collections.abc import Mapping
 from dataclasses import asdict
 
@@ -72,6 +73,7 @@ class SemanticPlacer:
         # part placer)
         self.dtype = torch.bfloat16 if self.bf16 else torch.float32
         self.model = self.model.to(dtype=self.dtype, memory_format=torch.channels_last)
+        self.network = _frozen_graph(self.model, self.dtype)
 
     @staticmethod
     def has_default() -> bool:
@@ -131,7 +133,7 @@ class SemanticPlacer:
             x = torch.stack([self._to_input(im) for im in chunk]).to(self.dtype)
             x = x.contiguous(memory_format=torch.channels_last)
             with torch.inference_mode():
-                logits = self.model(x, conditions[start:start + self.batch_size]).float()
+                logits = self.network(x, conditions[start:start + self.batch_size]).float()
             for im, lg, margin in zip(chunk, logits, margins[start:start + self.batch_size]):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
                                    align_corners=False)
@@ -147,6 +149,25 @@ class SemanticPlacer:
             x = F.interpolate(x, size=size, mode="bilinear", align_corners=False,
                               antialias=True)
         return x[0]
+
+
+def _frozen_graph(model: CLIPUNet, dtype: torch.dtype) -> torch.jit.ScriptModule:
+    """`model`'s forward traced and frozen into one TorchScript graph: the same function
+    without eager mode's Python call per layer, which EfficientNet-Lite's many small layers
+    pay on every frame (a 240 x 320 frame 0.85x the eager time on 2 cores of an AMD EPYC,
+    fp32; `benchmarks/model.py`, part placer). Traced on one image; the graph takes any
+    batch at the model's input size."""
+    image = torch.zeros(1, 3, *model.config.input_size, dtype=dtype)
+    condition = model.text.encode([OBJECT_CATEGORIES[0]])
+    if condition.is_floating_point():
+        condition = condition.to(dtype)
+    with warnings.catch_warnings():  # torch.jit's deprecation notes; the shape check traced
+        warnings.simplefilter("ignore", FutureWarning)
+        warnings.simplefilter("ignore", torch.jit.TracerWarning)
+        with torch.inference_mode():
+            traced = torch.jit.trace(model, (image.contiguous(memory_format=torch.channels_last),
+                                             condition), check_trace=False)
+            return torch.jit.freeze(traced.eval())
 
 
 def _checked_image(image) -> np.ndarray:

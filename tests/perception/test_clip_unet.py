@@ -166,6 +166,17 @@ def test_placer_batch_matches_single_predictions(placer):
         np.testing.assert_allclose(prob, placer.predict(image, category), atol=1e-5)
 
 
+@pytest.mark.parametrize("encoder,text", [("resnet18", "learned"), ("clip-rn50", "clip")])
+def test_placer_graph_is_the_network(encoder, text, clip_model):
+    model = clip_model if encoder == "clip-rn50" else _model(encoder, text)
+    placer = SemanticPlacer(model, precision="fp32")
+    x = torch.rand(3, 3, *SIZE).contiguous(memory_format=torch.channels_last)
+    ids = placer.model.text.encode(["vase", "book", "laptop"])
+    with torch.inference_mode():
+        torch.testing.assert_close(placer.network(x, ids), placer.model(x, ids))
+        assert not torch.equal(placer.network(x, ids)[0], placer.network(x, ids)[1])
+
+
 def test_placer_cuts_its_regions_down_to_their_peaks(placer):
     from sp_drake.perception.peak_regions import peak_regions
     from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGINS
