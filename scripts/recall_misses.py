@@ -72,7 +72,8 @@ def main() -> None:
     result = {"data": str(args.data), "split": args.split, "every": args.every,
               "checkpoint": args.checkpoint or "models/sp_default",
               "peak_fraction": fraction,
-              "peak_margin": PEAK_MARGINS if margin is None else margin, "instances": sum(total.values()),
+              "peak_margin": PEAK_MARGINS if margin is None else margin,
+              "instances": sum(total.values()),
               "all": {k: total[k] for k in OUTCOMES},
               "by_size": {s: {k: c[k] for k in OUTCOMES} for s, c in by_size.items()},
               "by_category": {cat: {k: c[k] for k in OUTCOMES}

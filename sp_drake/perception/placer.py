@@ -123,10 +123,8 @@ class SemanticPlacer:
         if len(images) != len(categories):
             raise SPError(f"{len(images)} images but {len(categories)} categories")
         images = [_checked_image(im) for im in images]
-        conditions = self.model.text.encode(categories)
+        conditions = _conditions(self.model, categories, self.dtype)
         margins = [self.margin_for(name) for name in categories]
-        if conditions.is_floating_point():
-            conditions = conditions.to(self.dtype)
         out = []
         for start in range(0, len(images), self.batch_size):
             chunk = images[start:start + self.batch_size]
@@ -151,6 +149,12 @@ class SemanticPlacer:
         return x[0]
 
 
+def _conditions(model: CLIPUNet, names, dtype: torch.dtype) -> torch.Tensor:
+    """What the network takes for `names`: category ids, or embeddings in its dtype."""
+    conditions = model.text.encode(names)
+    return conditions.to(dtype) if conditions.is_floating_point() else conditions
+
+
 def _frozen_graph(model: CLIPUNet, dtype: torch.dtype) -> torch.jit.ScriptModule:
     """`model`'s forward traced and frozen into one TorchScript graph: the same function
     without eager mode's Python call per layer, which EfficientNet-Lite's many small layers
@@ -158,9 +162,7 @@ def _frozen_graph(model: CLIPUNet, dtype: torch.dtype) -> torch.jit.ScriptModule
     fp32; `benchmarks/model.py`, part placer). Traced on one image; the graph takes any
     batch at the model's input size."""
     image = torch.zeros(1, 3, *model.config.input_size, dtype=dtype)
-    condition = model.text.encode([OBJECT_CATEGORIES[0]])
-    if condition.is_floating_point():
-        condition = condition.to(dtype)
+    condition = _conditions(model, [OBJECT_CATEGORIES[0]], dtype)
     with warnings.catch_warnings():  # torch.jit's deprecation notes; the shape check traced
         warnings.simplefilter("ignore", FutureWarning)
         warnings.simplefilter("ignore", torch.jit.TracerWarning)
