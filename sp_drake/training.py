@@ -431,6 +431,7 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
                                   bce_pos_weight=config.bce_pos_weight,
                                   focal_gamma=config.focal_gamma,
                                   peak_weight=config.peak_weight,
+                                  location_weight=config.location_weight,
                                   instances=batch.get("target_instances"), reduce=reduce)
             optimizer.zero_grad(set_to_none=True)
             loss.backward()

@@ -42,6 +42,9 @@ class TrainConfig:
     # + peak_weight * the BCE of each target instance's highest logit against 1: every
     # target, however small, asked for one confident pixel (target recall counts regions)
     peak_weight: float = 0.0
+    # + location_weight * -log(the share of a softmax over each map's pixels on its target):
+    # ranks the target above the other places the map marks (training_losses.py)
+    location_weight: float = 0.0
     # none: every sample once an epoch; category: an epoch of the same length drawn so every
     # category is about equally represented (rare ones repeat, common ones are subsampled)
     balance: str = "none"
@@ -118,6 +121,7 @@ def _check_values(c: TrainConfig) -> None:
              ("bce_pos_weight", c.bce_pos_weight > 0, "> 0"),
              ("focal_gamma", c.focal_gamma >= 0, ">= 0"),
              ("peak_weight", c.peak_weight >= 0, ">= 0"),
+             ("location_weight", c.location_weight >= 0, ">= 0"),
              ("num_workers", c.num_workers >= 0, ">= 0"), ("val_limit", c.val_limit >= 0, ">= 0"),
              ("eval_every", c.eval_every >= 1, ">= 1"),
              ("checkpoint_every", c.checkpoint_every >= 0, ">= 0 (0: at epoch ends only)")]

@@ -1,6 +1,6 @@
 """Losses for training CLIP-UNet on placement masks: soft dice (per sample or over the
-batch) plus an optional positive-weighted, optionally focal, binary cross-entropy, and an
-optional instance-peak term.
+batch) plus an optional positive-weighted, optionally focal, binary cross-entropy, an
+optional instance-peak term and an optional location term.
 
 Per-sample dice gives an empty target the loss 1 - eps / (sum(p) + eps): its only lesson is
 "predict nothing", and where many samples of a category are empty the model learns to
@@ -12,6 +12,13 @@ Dice and BCE reward covering target pixels, wherever they are; the paper's recal
 target regions, and a small target (a book on a shelf) can lose every pixel to a large one
 at no great cost in either. The instance-peak term asks each target instance for one
 confident pixel: the BCE of the instance's highest logit against 1.
+
+Dice and BCE score each pixel on its own, so nothing asks the map to rank the target above
+the other places it marks; where the map is unsure everywhere (no pixel over 0.5), its
+highest pixel is then mostly off the target. The location term treats each sample's map
+as a distribution over the image (a softmax over its pixels) and asks for the target's
+share of it: -log of the softmax mass on the target pixels. It depends only on the logits'
+differences, so it ranks places without moving the map's level, which BCE sets.
 """
 
 import torch
@@ -83,13 +90,33 @@ def instance_peak_loss(logits: torch.Tensor, instances: torch.Tensor) -> torch.T
     return terms.mean() if len(terms) else logits.float().sum() * 0
 
 
+def location_terms(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """-log(softmax mass over the target pixels) of each sample that has a target: B x 1 x
+    H x W `logits` and `target` (> 0: target). Unchanged by adding a constant to a
+    sample's logits."""
+    flat = logits.float().flatten(1)
+    on = target.flatten(1) > 0
+    if on.shape != flat.shape:
+        raise ValueError(f"target {tuple(target.shape)} does not match the logits "
+                         f"{tuple(logits.shape)}")
+    has = on.any(1)
+    inside = torch.logsumexp(flat.masked_fill(~on, float("-inf")), 1)
+    return (torch.logsumexp(flat, 1) - inside)[has]
+
+
+def location_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """Mean of `location_terms` (0 for a batch with no target)."""
+    terms = location_terms(logits, target)
+    return terms.mean() if len(terms) else logits.float().sum() * 0
+
+
 def placement_loss(logits: torch.Tensor, target: torch.Tensor, *, dice: str = "sample",
                    bce_weight: float = 0.0, bce_pos_weight: float = 1.0,
                    focal_gamma: float = 0.0, peak_weight: float = 0.0, instances=None,
-                   reduce=None) -> torch.Tensor:
-    """dice + bce_weight * BCE + peak_weight * instance peak: the training loss of
-    `TrainConfig`'s recipe fields (`instances`, the target instance map, is needed only
-    with `peak_weight`).
+                   location_weight: float = 0.0, reduce=None) -> torch.Tensor:
+    """dice + bce_weight * BCE + peak_weight * instance peak + location_weight * location:
+    the training loss of `TrainConfig`'s recipe fields (`instances`, the target instance
+    map, is needed only with `peak_weight`).
 
     `reduce`, for a batch split between N processes (DDP), sums a tensor over them and
     sums the gradients back (an autograd all-reduce): every sum and mean of the loss is
@@ -101,18 +128,21 @@ def placement_loss(logits: torch.Tensor, target: torch.Tensor, *, dice: str = "s
         raise ValueError("peak_weight needs the target instance map")
     if reduce is not None:
         return _split_batch_loss(logits, target, reduce, dice, bce_weight, bce_pos_weight,
-                                 focal_gamma, peak_weight, instances)
+                                 focal_gamma, peak_weight, instances, location_weight)
     loss = dice_loss(logits, target, mode=dice)
     if bce_weight:
         loss = loss + bce_weight * bce_loss(logits, target, bce_pos_weight, focal_gamma)
     if peak_weight:
         loss = loss + peak_weight * instance_peak_loss(logits, instances)
+    if location_weight:
+        loss = loss + location_weight * location_loss(logits, target)
     return loss
 
 
 def _split_batch_loss(logits, target, reduce, dice: str, bce_weight: float,
                       bce_pos_weight: float, focal_gamma: float, peak_weight: float,
-                      instances, eps: float = DICE_EPS) -> torch.Tensor:
+                      instances, location_weight: float = 0.0,
+                      eps: float = DICE_EPS) -> torch.Tensor:
     """placement_loss from the sums of this process's part of the batch, `reduce`d (summed
     over the processes) in one call."""
     if dice not in DICE_MODES:
@@ -130,6 +160,9 @@ def _split_batch_loss(logits, target, reduce, dice: str, bce_weight: float,
     if peak_weight:
         peaks = instance_peak_terms(logits, instances)
         sums += [peaks.sum(), p.new_tensor(float(len(peaks)))]
+    if location_weight:
+        places = location_terms(logits, target)
+        sums += [places.sum(), p.new_tensor(float(len(places)))]
     s = reduce(torch.stack(sums))
     loss = 1 - (2 * s[0] + eps) / (s[1] + s[2] + eps) if dice == "batch" else s[0] / s[1]
     at = 3 if dice == "batch" else 2
@@ -138,4 +171,7 @@ def _split_batch_loss(logits, target, reduce, dice: str, bce_weight: float,
         at += 2
     if peak_weight:
         loss = loss + peak_weight * s[at] / s[at + 1].clamp(min=1)
+        at += 2
+    if location_weight:
+        loss = loss + location_weight * s[at] / s[at + 1].clamp(min=1)
     return loss

@@ -22,7 +22,7 @@ from sp_drake.errors import DatasetError
 from sp_drake.training import (InMemorySplit, TrainConfig, dice_loss, epoch_batches,
                                latest_checkpoint, learning_rate, train)
 from sp_drake.training_losses import (bce_loss, instance_peak_loss, instance_peak_terms,
-                                      placement_loss)
+                                      location_loss, location_terms, placement_loss)
 
 MODEL = ModelConfig(encoder="resnet18", text_encoder="learned", input_size=(48, 64))
 
@@ -132,10 +132,36 @@ def test_instance_peak_asks_each_target_instance_for_one_confident_pixel():
         placement_loss(logits, target, peak_weight=1.0)
 
 
+def test_location_term_ranks_the_target_above_the_rest_of_the_map():
+    target = torch.zeros(3, 1, 4, 5)
+    target[0, 0, 1, 1:3] = 1  # two target pixels
+    target[2, 0, 3, 4] = 1  # sample 1 has no target: no term
+    logits = torch.zeros(3, 1, 4, 5)
+    terms = location_terms(logits, target)
+    # a flat map puts 2 / 20 and 1 / 20 of its mass on the targets
+    assert terms.tolist() == pytest.approx([math.log(10), math.log(20)])
+    # a constant added to a map changes nothing: only the ranking counts
+    assert location_terms(logits + 7.0, target).tolist() == pytest.approx(terms.tolist())
+    x = logits.clone().requires_grad_()
+    location_loss(x, target).backward()
+    assert (x.grad[target > 0] < 0).all() and (x.grad[0][target[0] == 0] > 0).all()
+    assert (x.grad[1] == 0).all()
+    sure = torch.where(target > 0, 10.0, -10.0)
+    assert float(location_loss(sure, target)) < 1e-6
+    assert float(placement_loss(logits, target, location_weight=0.5)) == pytest.approx(
+        float(dice_loss(logits, target) + 0.5 * location_loss(logits, target)))
+    y = logits.clone().requires_grad_()
+    empty = location_loss(y, torch.zeros_like(target))
+    empty.backward()
+    assert float(empty.detach()) == 0.0 and (y.grad == 0).all()
+    with pytest.raises(ValueError, match="does not match"):
+        location_terms(logits, target[:, :, :3])
+
+
 @pytest.mark.parametrize("field, value", [("lr", -1), ("batch_size", 0), ("epochs", 0),
                                           ("dice", "pixel"), ("balance", "class"),
                                           ("bce_weight", -0.5), ("lr", float("nan")),
-                                          ("peak_weight", -1.0),
+                                          ("peak_weight", -1.0), ("location_weight", -0.1),
                                           ("batch_size", True), ("lr", "fast"),
                                           ("precision", "fp16")])
 def test_bad_config_values_name_their_field(field, value):

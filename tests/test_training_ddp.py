@@ -124,15 +124,16 @@ def test_each_rank_takes_its_slice_of_every_global_batch():
 
 @pytest.mark.parametrize("dice", DICE_MODES)
 @pytest.mark.parametrize("bce_weight", [0.0, 0.5])
-@pytest.mark.parametrize("peak_weight", [0.0, 2.0])
-def test_the_split_batch_loss_of_one_rank_is_the_loss(dice, bce_weight, peak_weight):
+@pytest.mark.parametrize("peak_weight, location_weight", [(0.0, 0.0), (2.0, 0.5)])
+def test_the_split_batch_loss_of_one_rank_is_the_loss(dice, bce_weight, peak_weight,
+                                                      location_weight):
     torch.manual_seed(0)
     logits = torch.randn(3, 1, 6, 8)
     instances = (torch.rand(3, 1, 6, 8) > 0.7).long() * torch.randint(1, 4, (3, 1, 6, 8))
     target = (instances > 0).float()
     kw = dict(dice=dice, bce_weight=bce_weight, bce_pos_weight=3.0 if bce_weight else 1.0,
               focal_gamma=1.0 if bce_weight else 0.0, peak_weight=peak_weight,
-              instances=instances)
+              location_weight=location_weight, instances=instances)
     assert float(placement_loss(logits, target, reduce=lambda s: s, **kw)) == \
         pytest.approx(float(placement_loss(logits, target, **kw)), rel=1e-6)
     with pytest.raises(ValueError, match="dice mode"):

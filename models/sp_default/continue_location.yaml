@@ -1,0 +1,32 @@
+# The shipped model trained on with the location term (location_weight): each map, read as
+# a softmax over its pixels, asked for its share on the target, so that where the map is
+# unsure its highest pixel lies on the target (MODEL_CARD.md, "Runs tried").
+# sp-drake train --config models/sp_default/continue_location.yaml --init models/sp_default
+data: data/sp_rich
+out: runs/continue_location
+model:
+  encoder: efficientnet-lite2
+  text_encoder: sentence
+  input_size: [192, 256]
+  decoder_scale: 0.25
+batch_size: 16
+epochs: 1
+optimizer: adamw
+lr: 0.0003
+weight_decay: 0.0001
+schedule: cosine
+warmup_steps: 100
+grad_clip: 1.0
+dice: batch
+bce_weight: 1.0
+bce_pos_weight: 3.0
+location_weight: 0.25
+balance: category
+targets_only: true
+seed: 3
+precision: auto
+augment: true
+preload: true
+num_workers: 0
+val_limit: 400
+checkpoint_every: 250
