@@ -4,7 +4,10 @@ the instance; `seen, missed`: pixels over 0.5 inside it, but no predicted region
 regions, decoded as the placer does) lies at least half on it; `hit`: a region does (the
 metric's hit). Counted per category and for small (< 400 px) and large instances, so a
 training change can be aimed at the share it can move. The peak decoding is the placer's
-unless `--peak-fraction` / `--peak-margin` say otherwise.
+unless `--peak-fraction` / `--peak-margin` say otherwise. Per image with a target, also
+counted: the images where the map passes 0.5 nowhere, and of those the ones whose highest
+pixel lies on a target (what lowering the threshold, or placing at the map's top anyway,
+could reach there).
 
     .venv/bin/python scripts/recall_misses.py --data data/sp_rich --split val --every 6 \
         [--checkpoint models/sp_default] [--peak-fraction F] [--peak-margin M] \
@@ -28,6 +31,7 @@ from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGINS, SemanticPlac
 
 SMALL_PX = 400
 OUTCOMES = ("hit", "seen, missed", "silent")
+IMAGE_COUNTS = ("with a target", "no region", "no region, top pixel on a target")
 
 
 def instance_outcome(raw: np.ndarray, decoded: np.ndarray, instance: np.ndarray) -> str:
@@ -35,6 +39,14 @@ def instance_outcome(raw: np.ndarray, decoded: np.ndarray, instance: np.ndarray)
     if not (raw[instance] > THRESHOLD).any():
         return "silent"
     return "hit" if score_regions(decoded, instance.astype(np.int32)).tp else "seen, missed"
+
+
+def image_counts(raw: np.ndarray, target: np.ndarray) -> Counter:
+    """IMAGE_COUNTS for one image with a target (`target`: its instance map)."""
+    silent = not (raw > THRESHOLD).any()
+    return Counter({"with a target": 1, "no region": int(silent),
+                    "no region, top pixel on a target":
+                        int(silent and target.flat[int(np.argmax(raw))] > 0)})
 
 
 def main() -> None:
@@ -55,6 +67,7 @@ def main() -> None:
     placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
     dataset = SPDataset(args.data, args.split)
     by_category, by_size = {}, {"small": Counter(), "large": Counter()}
+    images = {}
     for i in tqdm(range(0, len(dataset), args.every), unit="img"):
         sample = dataset.raw(i)
         ids = np.unique(sample.target[sample.target > 0])
@@ -68,7 +81,9 @@ def main() -> None:
             outcome = instance_outcome(raw, decoded, instance)
             by_category.setdefault(sample.category, Counter())[outcome] += 1
             by_size["small" if instance.sum() < SMALL_PX else "large"][outcome] += 1
+        images.setdefault(sample.category, Counter()).update(image_counts(raw, sample.target))
     total = sum(by_size.values(), Counter())
+    all_images = sum(images.values(), Counter())
     result = {"data": str(args.data), "split": args.split, "every": args.every,
               "checkpoint": args.checkpoint or "models/sp_default",
               "peak_fraction": fraction,
@@ -77,8 +92,11 @@ def main() -> None:
               "all": {k: total[k] for k in OUTCOMES},
               "by_size": {s: {k: c[k] for k in OUTCOMES} for s, c in by_size.items()},
               "by_category": {cat: {k: c[k] for k in OUTCOMES}
-                              for cat, c in sorted(by_category.items())}}
-    print(json.dumps({k: result[k] for k in ("instances", "all", "by_size")}))
+                              for cat, c in sorted(by_category.items())},
+              "images": {k: all_images[k] for k in IMAGE_COUNTS},
+              "images_by_category": {cat: {k: c[k] for k in IMAGE_COUNTS}
+                                     for cat, c in sorted(images.items())}}
+    print(json.dumps({k: result[k] for k in ("instances", "all", "by_size", "images")}))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     atomic_write_text(args.out, json.dumps(result, indent=2) + "\n")
 

@@ -42,3 +42,15 @@ def test_the_decoded_map_decides_the_hit():
     raw[5:10, 5:10] = 0.8
     decoded = np.zeros_like(raw)  # the decoding dropped the region
     assert recall_misses.instance_outcome(raw, decoded, _instance()) == "seen, missed"
+
+
+def test_an_image_without_a_region_is_counted_with_where_its_top_pixel_lies():
+    target = _instance().astype(np.int32)
+    raw = np.full((20, 20), 0.1, np.float32)
+    raw[7, 7] = 0.4  # nothing over 0.5; the top pixel on the target
+    assert recall_misses.image_counts(raw, target) == {
+        "with a target": 1, "no region": 1, "no region, top pixel on a target": 1}
+    raw[15, 15] = 0.45  # now the top pixel is off it
+    assert recall_misses.image_counts(raw, target)["no region, top pixel on a target"] == 0
+    raw[15, 15] = 0.6  # a region: the image is not counted as silent
+    assert recall_misses.image_counts(raw, target)["no region"] == 0
