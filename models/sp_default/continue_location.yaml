@@ -10,7 +10,7 @@ model:
   input_size: [192, 256]
   decoder_scale: 0.25
 batch_size: 16
-epochs: 1
+epochs: 2
 optimizer: adamw
 lr: 0.0003
 weight_decay: 0.0001
