@@ -4,15 +4,11 @@ margin), then each peak margin in logits (no fraction). Also gives the median ar
 predicted regions against that of the objects' own masks, the rule the shipped decoding
 was chosen by (on val: the tightest cut whose regions are still at least as large as the
 objects), overall and per category. On test, give only the decoding chosen and 0 (the raw
-map). Two ways to find more targets where the map is unsure, each with the placer's
-margins per category, can be scored too: `--offsets B ...` adds B to every logit first (a
-lower threshold), `--lift` raises each image's logits so its highest pixel is at least its
-margin over the threshold (every image then has a region: the map's top).
+map).
 
     .venv/bin/python scripts/peak_fraction_sweep.py --data data/sp_rich --split val \
         [--checkpoint models/sp_default] [--fractions 0 0.7 0.8 0.85 0.9 0.95] \
-        [--margins 1.5 2 2.5] [--per-category] [--offsets 1 2] [--lift] [--every 1] \
-        --out reports/peak_fraction_val.json
+        [--margins 1.5 2 2.5] [--per-category] [--every 1] --out reports/peak_fraction_val.json
 """
 
 import argparse
@@ -32,16 +28,6 @@ from sp_drake.perception.placer import PEAK_MARGINS, SemanticPlacer
 PER_CATEGORY = "per category"
 
 
-def shifted_logits(prob: np.ndarray, offset: float = 0.0, lift_to: float | None = None):
-    """`prob` with `offset` added to its logits, then, with `lift_to`, all of them raised
-    so that the highest is at least `lift_to`."""
-    p = np.clip(prob.astype(np.float64), 1e-7, 1 - 1e-7)
-    logit = np.log(p) - np.log1p(-p) + offset
-    if lift_to is not None:
-        logit += max(0.0, lift_to - float(logit.max()))
-    return (1.0 / (1.0 + np.exp(-logit))).astype(np.float32)
-
-
 def region_areas(prob: np.ndarray) -> list[int]:
     n, _, stats, _ = cv2.connectedComponentsWithStats(
         (prob > THRESHOLD).view(np.uint8), connectivity=8)
@@ -59,20 +45,12 @@ def main() -> None:
                         help="peak margins in logits, each scored without a fraction")
     parser.add_argument("--per-category", action="store_true",
                         help="also score the placer's margins per category (PEAK_MARGINS)")
-    parser.add_argument("--offsets", type=float, nargs="*", default=[],
-                        help="logit offsets, each scored with the per-category margins")
-    parser.add_argument("--lift", action="store_true",
-                        help="also score every image's top lifted to its margin")
     parser.add_argument("--every", type=int, default=1, help="score every N-th sample")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
 
-    # (fraction, margin, logit offset, lift)
-    decodings = [(f, 0.0, 0.0, False) for f in args.fractions]
-    decodings += [(0.0, m, 0.0, False) for m in args.margins]
-    decodings += [(0.0, PER_CATEGORY, 0.0, False)] if args.per_category else []
-    decodings += [(0.0, PER_CATEGORY, b, False) for b in args.offsets]
-    decodings += [(0.0, PER_CATEGORY, 0.0, True)] if args.lift else []
+    decodings = [(f, 0.0) for f in args.fractions] + [(0.0, m) for m in args.margins]
+    decodings += [(0.0, PER_CATEGORY)] if args.per_category else []
     placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
     dataset = SPDataset(args.data, args.split)
     runs = {d: Evaluation(method="clip-unet", mode="paper", threshold=0.5) for d in decodings}
@@ -87,9 +65,7 @@ def main() -> None:
         category_object_areas.setdefault(sample.category, []).extend(masks)
         for d in decodings:
             margin = PEAK_MARGINS[sample.category] if d[1] == PER_CATEGORY else d[1]
-            shifted = shifted_logits(raw, d[2], margin if d[3] else None) if d[2] or d[3] \
-                else raw
-            prob = peak_regions(shifted, d[0], margin)
+            prob = peak_regions(raw, d[0], margin)
             runs[d].results.append(score_sample(prob, sample))
             found = region_areas(prob)
             areas[d] += found
@@ -97,8 +73,7 @@ def main() -> None:
     rows = []
     for d in decodings:
         figures = runs[d].figures()
-        rows.append({"peak_fraction": d[0], "peak_margin": d[1], "logit_offset": d[2],
-                     "lift": d[3], "images": len(runs[d].results),
+        rows.append({"peak_fraction": d[0], "peak_margin": d[1], "images": len(runs[d].results),
                      **{k: round(100 * v["mean"], 1) if v["mean"] is not None else None
                         for k, v in figures.items()},
                      "regions": len(areas[d]),
@@ -112,8 +87,7 @@ def main() -> None:
                if k not in ("per_category", "ci95", "median_region_px_per_category")})
     result = {"data": str(args.data), "split": args.split,
               "checkpoint": args.checkpoint or "models/sp_default",
-              "per_category_margins": PEAK_MARGINS
-              if args.per_category or args.offsets or args.lift else None,
+              "per_category_margins": PEAK_MARGINS if args.per_category else None,
               "median_object_px": float(np.median(object_areas)),
               "median_object_px_per_category": {
                   c: float(np.median(a)) for c, a in sorted(category_object_areas.items())},
