@@ -86,8 +86,7 @@ def instance_peak_terms(logits: torch.Tensor, instances: torch.Tensor) -> torch.
 
 def instance_peak_loss(logits: torch.Tensor, instances: torch.Tensor) -> torch.Tensor:
     """Mean of `instance_peak_terms` (0 for a batch with no target)."""
-    terms = instance_peak_terms(logits, instances)
-    return terms.mean() if len(terms) else logits.float().sum() * 0
+    return _mean_or_zero(instance_peak_terms(logits, instances), logits)
 
 
 def location_terms(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -106,7 +105,12 @@ def location_terms(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
 
 def location_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     """Mean of `location_terms` (0 for a batch with no target)."""
-    terms = location_terms(logits, target)
+    return _mean_or_zero(location_terms(logits, target), logits)
+
+
+def _mean_or_zero(terms: torch.Tensor, logits: torch.Tensor) -> torch.Tensor:
+    """The mean of per-target `terms`, or a zero still attached to `logits`' graph (a
+    batch with no target: no term, no gradient, and backward still runs)."""
     return terms.mean() if len(terms) else logits.float().sum() * 0
 
 

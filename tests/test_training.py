@@ -135,7 +135,7 @@ def test_instance_peak_asks_each_target_instance_for_one_confident_pixel():
 def test_location_term_ranks_the_target_above_the_rest_of_the_map():
     target = torch.zeros(3, 1, 4, 5)
     target[0, 0, 1, 1:3] = 1  # two target pixels
-    target[2, 0, 3, 4] = 1  # sample 1 has no target: no term
+    target[2, 0, 3, 4] = 1  # one; sample 1 has no target, so no term
     logits = torch.zeros(3, 1, 4, 5)
     terms = location_terms(logits, target)
     # a flat map puts 2 / 20 and 1 / 20 of its mass on the targets

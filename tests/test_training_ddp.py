@@ -124,7 +124,8 @@ def test_each_rank_takes_its_slice_of_every_global_batch():
 
 @pytest.mark.parametrize("dice", DICE_MODES)
 @pytest.mark.parametrize("bce_weight", [0.0, 0.5])
-@pytest.mark.parametrize("peak_weight, location_weight", [(0.0, 0.0), (2.0, 0.5)])
+@pytest.mark.parametrize("peak_weight", [0.0, 2.0])
+@pytest.mark.parametrize("location_weight", [0.0, 0.5])
 def test_the_split_batch_loss_of_one_rank_is_the_loss(dice, bce_weight, peak_weight,
                                                       location_weight):
     torch.manual_seed(0)
