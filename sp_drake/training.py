@@ -78,8 +78,10 @@ class InMemorySplit(Dataset):
     they are; a train split keeps its target instances numbered 1..K in a byte each."""
 
     def __init__(self, source: SPDataset, indices, *, augment: bool, seed: int,
-                 scoring: bool = False, progress: bool = False):
+                 scoring: bool = False, progress: bool = False,
+                 augment_config: AugmentConfig | None = None):
         self.augment, self.seed, self.epoch = augment, seed, 0
+        self.augment_config = augment_config or AugmentConfig()
         self.items = []
         for i in tqdm(indices, desc=f"loading {source.split}", disable=not progress):
             s = source[i]
@@ -104,7 +106,8 @@ class InMemorySplit(Dataset):
         if self.augment:
             g = torch.Generator().manual_seed(
                 int(np.random.SeedSequence([self.seed, self.epoch, index]).generate_state(1)[0]))
-            image, maps = augment(image, {"target_instances": instances}, g, AugmentConfig())
+            image, maps = augment(image, {"target_instances": instances}, g,
+                                  self.augment_config)
             instances = maps["target_instances"]
         return {"image": image, "target": (instances > 0).float(),
                 "target_instances": instances, "category_id": s["category_id"]}
@@ -376,8 +379,10 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
     net, reduce = (wrap_ddp(model) if world > 1 else (model, None))
 
     size = tuple(config.model.input_size)
+    augmentation = AugmentConfig(max_rotation_deg=config.max_rotation_deg)
     train_src = SPDataset(config.data, "train", augment=config.augment and not config.preload,
-                          size=size, seed=config.seed, targets_only=config.targets_only)
+                          size=size, seed=config.seed, targets_only=config.targets_only,
+                          augment_config=augmentation)
     if len(train_src) < config.batch_size:
         raise ConfigError(f"{config.data}: {len(train_src)} train samples, fewer than "
                           f"batch_size {config.batch_size}")
@@ -388,7 +393,8 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
                           f"{len(train_src) // config.batch_size} batches); the learning "
                           "rate would never reach lr")
     train_set = (InMemorySplit(train_src, range(len(train_src)), augment=config.augment,
-                               seed=config.seed, progress=progress)
+                               seed=config.seed, progress=progress,
+                               augment_config=augmentation)
                  if config.preload else train_src)
     val_src = SPDataset(config.data, "val", size=size)
     n_val = len(val_src) if not config.val_limit else min(config.val_limit, len(val_src))

@@ -55,6 +55,9 @@ class TrainConfig:
     seed: int = 0
     precision: str = "auto"  # auto (bf16 where the CPU has it) | fp32 | bf16
     augment: bool = True
+    # the augmentation's largest in-plane rotation, degrees (0: flips, shifts and zooms
+    # only; the frames the model is scored on and the robot's camera are level)
+    max_rotation_deg: float = 30.0
     preload: bool = True  # decode the train split into memory once
     num_workers: int = 0
     val_limit: int = 0  # validate on this many evenly spaced val samples (0: all)
@@ -122,6 +125,7 @@ def _check_values(c: TrainConfig) -> None:
              ("focal_gamma", c.focal_gamma >= 0, ">= 0"),
              ("peak_weight", c.peak_weight >= 0, ">= 0"),
              ("location_weight", c.location_weight >= 0, ">= 0"),
+             ("max_rotation_deg", 0 <= c.max_rotation_deg <= 180, "0..180"),
              ("num_workers", c.num_workers >= 0, ">= 0"), ("val_limit", c.val_limit >= 0, ">= 0"),
              ("eval_every", c.eval_every >= 1, ">= 1"),
              ("checkpoint_every", c.checkpoint_every >= 0, ">= 0 (0: at epoch ends only)")]

@@ -17,6 +17,7 @@ from sp_drake.cli import main as cli_main
 from sp_drake.errors import CheckpointError, ConfigError
 from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig
 from sp_drake.perception.placer import SemanticPlacer
+from sp_drake.data.augment import AugmentConfig
 from sp_drake.data.dataset import SPDataset
 from sp_drake.errors import DatasetError
 from sp_drake.training import (InMemorySplit, TrainConfig, dice_loss, epoch_batches,
@@ -162,6 +163,8 @@ def test_location_term_ranks_the_target_above_the_rest_of_the_map():
                                           ("dice", "pixel"), ("balance", "class"),
                                           ("bce_weight", -0.5), ("lr", float("nan")),
                                           ("peak_weight", -1.0), ("location_weight", -0.1),
+                                          ("max_rotation_deg", -5.0),
+                                          ("max_rotation_deg", 200.0),
                                           ("batch_size", True), ("lr", "fast"),
                                           ("precision", "fp16")])
 def test_bad_config_values_name_their_field(field, value):
@@ -241,6 +244,22 @@ def test_a_preloaded_train_split_keeps_its_target_instances_in_a_byte(tiny_data)
 
     with pytest.raises(DatasetError, match="target instances in one sample"):
         InMemorySplit(Many(), [0], augment=False, seed=0)
+
+
+def test_a_preloaded_split_augments_with_the_config_it_is_given(tiny_data):
+    source = SPDataset(tiny_data, "train", size=(48, 64), targets_only=True)
+    plain = InMemorySplit(source, range(len(source)), augment=False, seed=0)
+    level = AugmentConfig(flip_p=0.0, affine_p=1.0, max_rotation_deg=0.0, max_translate=0.0,
+                          scale=(1.0, 1.0), blur_p=0.0, noise_p=0.0, jitter_p=0.0)
+    still = InMemorySplit(source, range(len(source)), augment=True, seed=0,
+                          augment_config=level)
+    turned = InMemorySplit(source, range(len(source)), augment=True, seed=0,
+                           augment_config=replace(level, max_rotation_deg=30.0))
+    for i in range(len(source)):
+        assert torch.allclose(still[i]["image"], plain[i]["image"], atol=1e-6)
+        assert torch.equal(still[i]["target_instances"], plain[i]["target_instances"])
+    assert any(not torch.allclose(turned[i]["image"], plain[i]["image"], atol=1e-3)
+               for i in range(len(source)))
 
 
 def test_a_few_steps_lower_the_loss_on_a_fixed_batch():

@@ -1,6 +1,6 @@
-# The shipped model trained on for two epochs more at a third of its last learning rate,
-# the shipped recipe otherwise: whether longer training alone still gains (MODEL_CARD.md,
-# "Runs tried").
+# The shipped model trained on for one epoch more at a third of its last learning rate,
+# the shipped recipe otherwise: what one more epoch alone gains, the control for
+# continue_level.yaml (MODEL_CARD.md, "Runs tried").
 # sp-drake train --config models/sp_default/continue_low_lr.yaml --init models/sp_default
 data: data/sp_rich
 out: runs/continue_low_lr
@@ -10,7 +10,7 @@ model:
   input_size: [192, 256]
   decoder_scale: 0.25
 batch_size: 16
-epochs: 2
+epochs: 1
 optimizer: adamw
 lr: 0.0001
 weight_decay: 0.0001
