@@ -1,6 +1,7 @@
-# continue_low_lr.yaml with no in-plane rotation in the augmentation (flips, shifts, zooms
-# and the photometric steps stay): the frames the model is scored on are level, and
-# rotated rooms make "the top of a surface" harder to learn (MODEL_CARD.md, "Runs tried").
+# The shipped model trained on for one epoch more at lr 1e-4 with no in-plane rotation in
+# the augmentation (flips, shifts, zooms and the photometric steps stay): the frames the
+# model is scored on are level, and rotated rooms may make "the top of a surface" harder
+# to learn (MODEL_CARD.md, "Runs tried").
 # sp-drake train --config models/sp_default/continue_level.yaml --init models/sp_default
 data: data/sp_rich
 out: runs/continue_level
