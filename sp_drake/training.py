@@ -352,6 +352,8 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
     elif config.init:
         model, _ = read_model(config.init)
         model.set_encoder_trainable_stages(config.model.encoder_trainable_stages)
+        if config.init_input_size:
+            model.config = replace(model.config, input_size=tuple(config.init_input_size))
         config = replace(config, model=model.config)
         if main:
             log.info("fine-tuning from %s", config.init)

@@ -23,6 +23,9 @@ class TrainConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
     init: str = ""  # a saved model to fine-tune from (its model config is used, but for
     # model.encoder_trainable_stages, which this config sets)
+    # with init: train at this [H, W] input instead of the saved model's ([]: its own); the
+    # network is fully convolutional, so its weights fit any size
+    init_input_size: list = field(default_factory=list)
     batch_size: int = 16
     epochs: int = 10
     max_steps: int = 0  # stop after this many steps (0: run all epochs); the lr schedule
@@ -132,6 +135,11 @@ def _check_values(c: TrainConfig) -> None:
     choices = [("optimizer", ("adamw", "sgd")), ("schedule", ("cosine", "step")),
                ("precision", ("auto", "fp32", "bf16")), ("dice", DICE_MODES),
                ("balance", BALANCE_MODES)]
+    if c.init_input_size:
+        try:
+            ModelConfig(input_size=c.init_input_size)
+        except ConfigError as e:
+            raise ConfigError(f"train config: init_input_size {c.init_input_size!r}: {e}") from None
     for name, ok, expected in rules:
         value = getattr(c, name)
         if not ok or (isinstance(value, float) and not math.isfinite(value)):

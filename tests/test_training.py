@@ -165,6 +165,9 @@ def test_location_term_ranks_the_target_above_the_rest_of_the_map():
                                           ("peak_weight", -1.0), ("location_weight", -0.1),
                                           ("max_rotation_deg", -5.0),
                                           ("max_rotation_deg", 200.0),
+                                          ("init_input_size", [30, 64]),
+                                          ("init_input_size", [224]),
+                                          ("init_input_size", "224x288"),
                                           ("batch_size", True), ("lr", "fast"),
                                           ("precision", "fp16")])
 def test_bad_config_values_name_their_field(field, value):
@@ -322,6 +325,13 @@ def test_training_writes_log_plot_checkpoints_and_a_loadable_best(run, tiny_data
                           model=ModelConfig()), progress=False)
     assert json.loads((latest_checkpoint(tuned) / "config.json").read_text())["model"][
         "input_size"] == [48, 64]
+    # ... but for the input size, where the run asks for another
+    scaled = train(_config(tiny_data, tmp_path / "scaled", epochs=1, init=str(ckpt),
+                           init_input_size=[32, 48]), progress=False)
+    assert json.loads((latest_checkpoint(scaled) / "config.json").read_text())["model"][
+        "input_size"] == [32, 48]
+    assert SemanticPlacer.load(latest_checkpoint(scaled), precision="fp32").predict(
+        np.zeros((24, 40, 3), np.uint8), "cushion").shape == (24, 40)
 
 
 @pytest.mark.parametrize("reference, recipe", [("run", {}), ("recipe_run", RECIPE)])
