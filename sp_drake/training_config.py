@@ -139,7 +139,8 @@ def _check_values(c: TrainConfig) -> None:
         try:
             ModelConfig(input_size=c.init_input_size)
         except ConfigError as e:
-            raise ConfigError(f"train config: init_input_size {c.init_input_size!r}: {e}") from None
+            raise ConfigError(f"train config: init_input_size {c.init_input_size!r}: "
+                              f"{e}") from None
     for name, ok, expected in rules:
         value = getattr(c, name)
         if not ok or (isinstance(value, float) and not math.isfinite(value)):
