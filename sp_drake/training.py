@@ -300,7 +300,8 @@ def train(config: TrainConfig, *, resume: bool = False, progress: bool = True,
     """Train (or, with `resume`, continue the run in `config.out`); returns the run folder.
     `config.init` starts from a saved model's weights (fine-tuning, fresh optimiser) and
     its model config, except `model.encoder_trainable_stages`, which the run's config sets
-    (a frozen-encoder model's last stages fine-tuned further).
+    (a frozen-encoder model's last stages fine-tuned further), and the input size where the
+    run's `init_input_size` names one.
     A frozen encoder runs without autograd (the encoders do so themselves) and keeps its
     BatchNorm in eval mode; only the trainable parameters are optimised and clipped.
 

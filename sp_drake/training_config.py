@@ -22,7 +22,7 @@ class TrainConfig:
     out: str = "runs/sp"  # run folder
     model: ModelConfig = field(default_factory=ModelConfig)
     init: str = ""  # a saved model to fine-tune from (its model config is used, but for
-    # model.encoder_trainable_stages, which this config sets)
+    # model.encoder_trainable_stages, which this config sets, and init_input_size below)
     # with init: train at this [H, W] input instead of the saved model's ([]: its own); the
     # network is fully convolutional, so its weights fit any size
     init_input_size: list = field(default_factory=list)
