@@ -133,8 +133,7 @@ def validate(model: CLIPUNet, val: InMemorySplit, *, batch_size: int, bf16: bool
             items = val.items[start:start + batch_size]
             image = torch.stack([s["image"] for s in items]).float() / 255
             ids = torch.tensor([s["category_id"] for s in items])
-            if bf16:
-                image = image.contiguous(memory_format=torch.channels_last)
+            image = image.contiguous(memory_format=torch.channels_last)
             logits = model(image, ids).float()
             for s, lg in zip(items, logits):
                 target = s["target_instances"].numpy()
@@ -377,8 +376,9 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
         except (KeyError, TypeError, ValueError, RuntimeError) as e:
             raise CheckpointError(f"checkpoint {ckpt}: the optimiser state does not fit "
                                   f"this model ({str(e).splitlines()[0]})") from None
-    if bf16:
-        model = model.to(memory_format=torch.channels_last)
+    # channels_last in fp32 too: the shipped recipe's step took 0.66x the default layout's
+    # on 2 cores of an AMD EPYC without AVX-512 (benchmarks/model.py, part recipe_training)
+    model = model.to(memory_format=torch.channels_last)
     net, reduce = (wrap_ddp(model) if world > 1 else (model, None))
 
     size = tuple(config.model.input_size)
@@ -430,9 +430,7 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
             lr = learning_rate(state["step"], config, total)
             for group in optimizer.param_groups:
                 group["lr"] = lr
-            image = batch["image"]
-            if bf16:
-                image = image.contiguous(memory_format=torch.channels_last)
+            image = batch["image"].contiguous(memory_format=torch.channels_last)
             with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
                 logits = net(image, batch["category_id"])
             loss = placement_loss(logits, batch["target"][:, None], dice=config.dice,
