@@ -3,10 +3,11 @@ same run (medians over timed calls after warm-up):
 - inference ms per image at 224x224 and 480x640, batch 1 and 8, for the clip-rn50 encoder
   (random weights: speed does not depend on them) and the shipped resnet18 encoder;
 - training images/s of the shipped architecture at its 128x160 input and at 240x320;
-- the next recipe's training step (batch dice + positive-weighted BCE) at 192x256, batch 16:
-  images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
-  (frozen: no autograd through it, BatchNorm in eval), skipped with a note where that
-  encoder is not there. Model steps only: the data path is timed apart (augmentation ms per
+- the shipped recipe's training step (batch dice + positive-weighted BCE) at 192x256, batch
+  16: images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
+  (frozen: no autograd through it, BatchNorm in eval; the shipped decoder width), fp32 in
+  the default layout (the loop before) and channels_last (the loop now) and bf16, timed
+  alternately; skipped with a note where that encoder is not there. Model steps only: the data path is timed apart (augmentation ms per
   image at 192x256), since the loop runs it in the same process (num_workers 0);
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
@@ -54,30 +55,36 @@ PLACER_FRAME, PLACER_ENCODER, PLACER_INPUT = (240, 320), "efficientnet-lite2", (
 WARMUP = 1
 
 
-def _model(size, bf16: bool, encoder: str = "resnet18", decoder_scale: float = 0.0) -> CLIPUNet:
-    """Random weights throughout (speed does not depend on them; no weights file read)."""
+def _model(size, bf16: bool, encoder: str = "resnet18", decoder_scale: float = 0.0,
+           channels_last: bool | None = None) -> CLIPUNet:
+    """Random weights throughout (speed does not depend on them; no weights file read);
+    channels_last by default under bf16."""
     torch.manual_seed(0)
     model = CLIPUNet(ModelConfig(encoder=encoder, text_encoder="learned", input_size=size,
                                  clip_random_init=encoder == "clip-rn50",
                                  decoder_scale=decoder_scale), pretrained=False)
-    return model.to(memory_format=torch.channels_last) if bf16 else model
+    return model.to(memory_format=torch.channels_last) if (
+        bf16 if channels_last is None else channels_last) else model
 
 
-def _input(batch: int, size, bf16: bool) -> torch.Tensor:
+def _input(batch: int, size, channels_last: bool) -> torch.Tensor:
     x = torch.rand(batch, 3, *size)
-    return x.contiguous(memory_format=torch.channels_last) if bf16 else x
+    return x.contiguous(memory_format=torch.channels_last) if channels_last else x
 
 
-def train_step_seconds(size, bf16: bool, batch: int, steps: int, encoder: str = "resnet18",
-                       recipe: bool = False) -> list[float]:
-    """Seconds per optimiser step; `recipe`: the batch dice + pos-weighted BCE loss."""
-    model = _model(size, bf16, encoder).train()
+def train_stepper(size, bf16: bool, batch: int, encoder: str = "resnet18",
+                  recipe: bool = False, decoder_scale: float = 0.0,
+                  channels_last: bool | None = None):
+    """A function that runs one optimiser step and returns its seconds; `recipe`: the
+    batch dice + pos-weighted BCE loss."""
+    layout = bf16 if channels_last is None else channels_last
+    model = _model(size, bf16, encoder, decoder_scale, layout).train()
     opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=1e-4,
                             foreach=True)
-    x, ids = _input(batch, size, bf16), torch.arange(batch) % 9
+    x, ids = _input(batch, size, layout), torch.arange(batch) % 9
     target = (torch.rand(batch, 1, *size) > 0.7).float()
-    times = []
-    for _ in range(WARMUP + steps):
+
+    def step() -> float:
         t0 = time.perf_counter()
         with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
             logits = model(x, ids)
@@ -86,8 +93,14 @@ def train_step_seconds(size, bf16: bool, batch: int, steps: int, encoder: str = 
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
-        times.append(time.perf_counter() - t0)
-    return times[WARMUP:]
+        return time.perf_counter() - t0
+    return step
+
+
+def train_step_seconds(size, bf16: bool, batch: int, steps: int) -> list[float]:
+    """Seconds per optimiser step of the resnet18 model (dice loss)."""
+    step = train_stepper(size, bf16, batch)
+    return [step() for _ in range(WARMUP + steps)][WARMUP:]
 
 
 def augment_seconds(size, images: int) -> list[float]:
@@ -144,23 +157,37 @@ def measure_training(args, modes) -> list[dict]:
 
 
 def measure_recipe(args, modes) -> dict:
+    """Per encoder, the recipe's step in fp32 in the default layout (the training loop
+    before) and channels_last (the loop's fp32 now), and bf16 channels_last where the CPU
+    has it, timed alternately (the same load for all)."""
     rows, notes = [], []
+    variants = [("fp32", False), ("fp32", True)] + [("bf16", True)] * ("bf16" in modes)
     for encoder in RECIPE_ENCODERS:
         if encoder not in ENCODER_CHANNELS:
             notes.append(f"encoder {encoder} not available: its rows are skipped")
             print(notes[-1])
             continue
-        for mode in modes:
-            t = train_step_seconds(RECIPE_SIZE, mode == "bf16", RECIPE_BATCH, args.recipe_steps,
-                                   encoder, recipe=True)
+        scale = shipped_decoder_scale() if encoder == PLACER_ENCODER else 0.0
+        steppers = {v: train_stepper(RECIPE_SIZE, v[0] == "bf16", RECIPE_BATCH, encoder,
+                                     recipe=True, decoder_scale=scale, channels_last=v[1])
+                    for v in variants}
+        times = {v: [] for v in variants}
+        for i in range(WARMUP + args.recipe_steps):
+            for v, step in steppers.items():
+                t = step()
+                if i >= WARMUP:
+                    times[v].append(t)
+        for (mode, layout), t in times.items():
             step = statistics.median(t)
             row = {"encoder": encoder, "encoder_frozen": encoder != "resnet18",
-                   "size": list(RECIPE_SIZE), "batch": RECIPE_BATCH, "precision": mode,
-                   "channels_last": mode == "bf16", "median_step_s": round(step, 3),
+                   "decoder_scale": scale, "size": list(RECIPE_SIZE), "batch": RECIPE_BATCH,
+                   "precision": mode, "channels_last": layout,
+                   "median_step_s": round(step, 3),
                    "images_per_s": round(RECIPE_BATCH / step, 1)}
             rows.append(row)
             print(f"recipe {encoder:18s} {RECIPE_SIZE[0]}x{RECIPE_SIZE[1]} batch {RECIPE_BATCH} "
-                  f"{mode}: {row['images_per_s']:6.1f} images/s ({step:.2f} s/step)")
+                  f"{mode} {'channels_last' if layout else 'contiguous':13s}: "
+                  f"{row['images_per_s']:6.1f} images/s ({step:.2f} s/step)")
     aug = round(1e3 * statistics.median(augment_seconds(RECIPE_SIZE, 2 * args.recipe_steps)), 1)
     print(f"augment {RECIPE_SIZE[0]}x{RECIPE_SIZE[1]}: {aug} ms/image")
     return {"rows": rows, "augment_ms_per_image": aug, "notes": notes}
