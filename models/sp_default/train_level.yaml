@@ -2,7 +2,7 @@
 # (continue_level.yaml measured it as one epoch more from the shipped model: level): whether
 # a decoder that learns from the start on level frames, as val, test, the robot's camera and
 # photos are, places better than one that learns rotated rooms too. Four epochs from
-# scratch, about 4 h on 2 cores of an AMD EPYC (fp32); stopped, it goes on from its last
+# scratch, about 2.3 h on 2 cores of an AMD EPYC (fp32); stopped, it goes on from its last
 # checkpoint with: sp-drake train --config models/sp_default/train_level.yaml --resume
 data: data/sp_rich
 out: runs/train_level
