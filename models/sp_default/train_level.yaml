@@ -4,6 +4,7 @@
 # photos are, places better than one that learns rotated rooms too. Four epochs from
 # scratch, about 2.3 h on 2 cores of an AMD EPYC (fp32); stopped, it goes on from its last
 # checkpoint with: sp-drake train --config models/sp_default/train_level.yaml --resume
+# Measured: behind the rotated run at the same epoch on val (MODEL_CARD.md, Training).
 data: data/sp_rich
 out: runs/train_level
 model:
