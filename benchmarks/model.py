@@ -7,8 +7,9 @@ same run (medians over timed calls after warm-up):
   16: images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
   (frozen: no autograd through it, BatchNorm in eval; the shipped decoder width), fp32 in
   the default layout (the loop before) and channels_last (the loop now) and bf16, timed
-  alternately; skipped with a note where that encoder is not there. Model steps only: the data path is timed apart (augmentation ms per
-  image at 192x256), since the loop runs it in the same process (num_workers 0);
+  alternately; skipped with a note where that encoder is not there. Model steps only: the
+  data path is timed apart (augmentation ms per image at 192x256), since the loop runs it in
+  the same process (num_workers 0);
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
   input, the decoder width of models/sp_default) as the placer runs it (BatchNorm folded,

@@ -376,7 +376,7 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
         except (KeyError, TypeError, ValueError, RuntimeError) as e:
             raise CheckpointError(f"checkpoint {ckpt}: the optimiser state does not fit "
                                   f"this model ({str(e).splitlines()[0]})") from None
-    # channels_last in fp32 too: the shipped recipe's step took 0.66x the default layout's
+    # channels_last in fp32 too: the shipped recipe's step took 0.62x the default layout's
     # on 2 cores of an AMD EPYC without AVX-512 (benchmarks/model.py, part recipe_training)
     model = model.to(memory_format=torch.channels_last)
     net, reduce = (wrap_ddp(model) if world > 1 else (model, None))
