@@ -1,8 +1,9 @@
 """CLIP-UNet speed on this CPU, fp32 against bf16 autocast + channels_last measured in the
 same run (medians over timed calls after warm-up):
 - inference ms per image at 224x224 and 480x640, batch 1 and 8, for the clip-rn50 encoder
-  (random weights: speed does not depend on them) and the shipped resnet18 encoder;
-- training images/s of the shipped architecture at its 128x160 input and at 240x320;
+  (random weights: speed does not depend on them) and the resnet18 encoder (the shipped
+  model's before the EfficientNet-Lite one);
+- training images/s of that resnet18 model at 128x160 (its input) and at 240x320;
 - the shipped recipe's training step (batch dice + positive-weighted BCE) at 192x256, batch
   16: images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
   (frozen: no autograd through it, BatchNorm in eval; the shipped decoder width), fp32 in
