@@ -58,15 +58,14 @@ WARMUP = 1
 
 
 def _model(size, bf16: bool, encoder: str = "resnet18", decoder_scale: float = 0.0,
-           channels_last: bool | None = None) -> CLIPUNet:
+           channels_last: bool = False) -> CLIPUNet:
     """Random weights throughout (speed does not depend on them; no weights file read);
-    channels_last by default under bf16."""
+    channels_last under bf16 always, in fp32 when asked."""
     torch.manual_seed(0)
     model = CLIPUNet(ModelConfig(encoder=encoder, text_encoder="learned", input_size=size,
                                  clip_random_init=encoder == "clip-rn50",
                                  decoder_scale=decoder_scale), pretrained=False)
-    return model.to(memory_format=torch.channels_last) if (
-        bf16 if channels_last is None else channels_last) else model
+    return model.to(memory_format=torch.channels_last) if channels_last or bf16 else model
 
 
 def _input(batch: int, size, channels_last: bool) -> torch.Tensor:
@@ -76,10 +75,10 @@ def _input(batch: int, size, channels_last: bool) -> torch.Tensor:
 
 def train_stepper(size, bf16: bool, batch: int, encoder: str = "resnet18",
                   recipe: bool = False, decoder_scale: float = 0.0,
-                  channels_last: bool | None = None):
+                  channels_last: bool = False):
     """A function that runs one optimiser step and returns its seconds; `recipe`: the
-    batch dice + pos-weighted BCE loss."""
-    layout = bf16 if channels_last is None else channels_last
+    batch dice + pos-weighted BCE loss; channels_last as `_model`."""
+    layout = channels_last or bf16
     model = _model(size, bf16, encoder, decoder_scale, layout).train()
     opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=1e-4,
                             foreach=True)
