@@ -372,15 +372,20 @@ def _esp_episodes(args) -> int:
 
 
 def _peak_option(args) -> dict:
-    """clip-unet's `peak_fraction` and `peak_margin` where the command line sets them (else
-    the placer's own)."""
-    from sp_drake.perception.peak_regions import check_peak_fraction, check_peak_margin
+    """clip-unet's `peak_fraction`, `peak_margin`, `peak_count` and `peak_area` where the
+    command line sets them (else the placer's own)."""
+    from sp_drake.perception.peak_regions import (check_peak_area, check_peak_count,
+                                                   check_peak_fraction, check_peak_margin)
 
     options = {}
     if args.peak_fraction is not None:
         options["peak_fraction"] = check_peak_fraction(args.peak_fraction)
     if args.peak_margin is not None:
         options["peak_margin"] = check_peak_margin(args.peak_margin)
+    if args.peak_count is not None:
+        options["peak_count"] = check_peak_count(args.peak_count)
+    if args.peak_area is not None:
+        options["peak_area"] = check_peak_area(args.peak_area)
     return options
 
 
@@ -393,6 +398,12 @@ def _add_peak_flag(parser) -> None:
                              "logit is within this margin of its peak's, for every object "
                              "(default: a margin per category, 1.25 to 2.5; 0: off; both 0: "
                              "every pixel)")
+    parser.add_argument("--peak-count", type=int, default=None,
+                        help="clip-unet: then cut each region into up to this many "
+                             "object-sized discs at its peaks (default 0: off)")
+    parser.add_argument("--peak-area", type=float, default=None,
+                        help="clip-unet: the discs' area as a share of the image, for every "
+                             "object (default: one per category, 0.009 to 0.016)")
 
 
 def _esp_options(args) -> dict:

@@ -40,6 +40,10 @@ def _error(capsys) -> str:
       "--peak-fraction", "-1"], "peak_fraction -1.0"),
     (["esp", "run", "--episodes", "e.yaml", "--sp-method", "clip-unet", "--out", "o",
       "--peak-margin", "-2"], "peak_margin -2.0: expected a finite number >= 0"),
+    (["predict", "--image", "i.png", "--object", "book", "--out", "o/p.png",
+      "--peak-count", "-1"], "peak_count -1: expected an integer >= 0"),
+    (["eval", "--data", "d", "--method", "clip-unet", "--out", "o", "--peak-area", "2"],
+     "peak_area 2.0: expected a share of the image in (0, 1)"),
 ])
 def test_bad_flags_are_one_line_and_exit_2(tmp_path, monkeypatch, capsys, args, message):
     monkeypatch.chdir(tmp_path)

@@ -15,6 +15,11 @@ rule that the regions' median area stay at least that of the objects' own masks 
 model card, "Peak regions"). The pixels dropped are capped at the threshold, not zeroed:
 they are no longer predicted, and a consumer that looks lower (the eSP map's fallback)
 still sees them.
+
+`peak_discs` then cuts what is left into object-sized placements: a disc of an object's area
+around a region's highest pixel and, where the region is large enough to hold more, around
+its next peaks. One cut per region gives one placement for a sofa with three seats or a
+shelf of books, and the paper's recall counts every place an object stood.
 """
 
 import math
@@ -47,6 +52,32 @@ def check_peak_margin(value) -> float:
     return float(value)
 
 
+def check_peak_count(value) -> int:
+    """`value` as a number of placements per region, an int >= 0 (0: no discs), or a
+    ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ConfigError(f"peak_count {value!r}: expected an integer >= 0 "
+                          "(placements per region; 0 keeps the regions whole)")
+    return value
+
+
+def check_peak_area(value) -> float:
+    """`value` as a disc's area in (0, 1) of the image, or a ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not 0.0 < float(value) < 1.0:
+        raise ConfigError(f"peak_area {value!r}: expected a share of the image in (0, 1)")
+    return float(value)
+
+
+def check_peak_drop(value) -> float:
+    """`value` as a drop in logits, finite and >= 0, or a ConfigError."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) \
+            or not 0.0 <= float(value) < math.inf:
+        raise ConfigError(f"peak_drop {value!r}: expected a finite number >= 0 (logits "
+                          "below a region's highest at which a next placement may lie)")
+    return float(value)
+
+
 def peak_regions(prob: np.ndarray, peak_fraction: float = 0.0,
                  peak_margin: float = 0.0) -> np.ndarray:
     """`prob` (H x W float32) with each 8-connected region over THRESHOLD cut down to its
@@ -69,3 +100,44 @@ def peak_regions(prob: np.ndarray, peak_fraction: float = 0.0,
         cut = np.maximum(cut, 1.0 / (1.0 + np.exp(peak_margin - logit)))
     dropped = above & (prob < cut.astype(np.float32)[regions])
     return np.where(dropped, np.float32(THRESHOLD), prob).astype(np.float32)
+
+
+def _logit(p: np.ndarray) -> np.ndarray:
+    p = np.clip(p.astype(np.float64), THRESHOLD, _BELOW_ONE)
+    return np.log(p) - np.log1p(-p)
+
+
+def peak_discs(prob: np.ndarray, area: float, count: int, drop: float) -> np.ndarray:
+    """`prob` (H x W float32) with each 8-connected region over THRESHOLD cut down to up to
+    `count` discs of `area` (a share of the image): the first around the region's highest
+    pixel, each next one around the highest pixel farther than two radii and two pixels
+    from every disc's centre (so discs never touch and the metric sees each as one region),
+    while that pixel's logit is within `drop` of the region's highest. Only the region's
+    own pixels are kept; the rest is set to THRESHOLD. A new array; `prob` is left as it
+    was."""
+    above = prob > THRESHOLD
+    if not count or not above.any():
+        return prob.copy()
+    n, regions = cv2.connectedComponents(above.view(np.uint8), connectivity=8)
+    radius = math.sqrt(area * prob.size / math.pi)
+    apart = (2 * radius + 2) ** 2
+    ys, xs = np.nonzero(above)
+    labels = regions[ys, xs]
+    order = np.argsort(labels, kind="stable")
+    starts = np.searchsorted(labels[order], np.arange(1, n + 1))
+    keep = np.zeros(len(ys), bool)
+    for start, end in zip(starts[:-1], starts[1:]):
+        pixels = order[start:end]
+        y, x = ys[pixels], xs[pixels]
+        logit = _logit(prob[y, x])
+        free = logit >= logit.max() - drop
+        for _ in range(count):
+            if not free.any():
+                break
+            j = np.flatnonzero(free)[np.argmax(logit[free])]
+            d2 = (y - y[j]) ** 2 + (x - x[j]) ** 2
+            keep[pixels[d2 <= radius ** 2]] = True
+            free &= d2 > apart
+    out = prob.copy()
+    out[ys[~keep], xs[~keep]] = np.float32(THRESHOLD)
+    return out

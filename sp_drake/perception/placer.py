@@ -18,8 +18,9 @@ import torch.nn.functional as F
 from sp_drake.errors import CategoryError, CheckpointError, ConfigError, ImageError, SPError
 from sp_drake.perception.bn_folding import fold_batchnorm
 from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
-from sp_drake.perception.peak_regions import (check_peak_fraction, check_peak_margin,
-                                               peak_regions)
+from sp_drake.perception.peak_regions import (check_peak_area, check_peak_count, check_peak_drop,
+                                               check_peak_fraction, check_peak_margin,
+                                               peak_discs, peak_regions)
 from sp_drake.perception.text_encoders import nearest_category
 from sp_drake.shipped import shipped_model_dir
 from sp_drake.vocabulary import OBJECT_CATEGORIES, check_object_category
@@ -32,25 +33,45 @@ PEAK_FRACTION = 0.0
 PEAK_MARGINS = {"alarm clock": 2.0, "book": 1.25, "cushion": 2.5, "laptop": 2.0,
                 "potted plant": 2.0, "table lamp": 1.75, "toaster": 1.25, "trash can": 2.0,
                 "vase": 2.0}
+# Object-sized placements (`peak_discs`), off by default (PEAK_COUNT 0): up to PEAK_COUNT
+# discs a region, at peaks within PEAK_DROP logits of its highest. A disc's area, a share
+# of the image, is per category the smallest whose placements' median area on val is that
+# of a typical object's mask, or of the category's own where those are smaller (model
+# card, "Peak regions").
+PEAK_COUNT = 0
+PEAK_DROP = 1.0
+PEAK_AREAS = {"alarm clock": 0.011, "book": 0.009, "cushion": 0.016, "laptop": 0.014,
+              "potted plant": 0.013, "table lamp": 0.015, "toaster": 0.014, "trash can": 0.013,
+              "vase": 0.013}
 
 
 def check_peak_margins(value) -> float | dict[str, float]:
     """`value` as one margin for every object (a number) or as a margin per trained
     category (a mapping naming each of them once, synonyms allowed), or a ConfigError."""
+    return _per_category(value, check_peak_margin, "peak_margin", "margin")
+
+
+def check_peak_areas(value) -> float | dict[str, float]:
+    """`value` as one disc area for every object or one per trained category, as
+    `check_peak_margins`."""
+    return _per_category(value, check_peak_area, "peak_area", "area")
+
+
+def _per_category(value, check, what: str, noun: str) -> float | dict[str, float]:
     if not isinstance(value, Mapping):
-        return check_peak_margin(value)
-    margins = {}
-    for name, margin in value.items():
+        return check(value)
+    table = {}
+    for name, item in value.items():
         try:
             category = check_object_category(name)
         except CategoryError as error:
-            raise ConfigError(f"peak_margin: {error}") from None
-        if category in margins:
-            raise ConfigError(f"peak_margin: {category!r} is given twice")
-        margins[category] = check_peak_margin(margin)
-    if missing := [c for c in OBJECT_CATEGORIES if c not in margins]:
-        raise ConfigError(f"peak_margin: no margin for {', '.join(missing)}")
-    return margins
+            raise ConfigError(f"{what}: {error}") from None
+        if category in table:
+            raise ConfigError(f"{what}: {category!r} is given twice")
+        table[category] = check(item)
+    if missing := [c for c in OBJECT_CATEGORIES if c not in table]:
+        raise ConfigError(f"{what}: no {noun} for {', '.join(missing)}")
+    return table
 
 
 class SemanticPlacer:
@@ -58,7 +79,9 @@ class SemanticPlacer:
 
     def __init__(self, model: CLIPUNet, *, source: str = "", precision: str = "auto",
                  batch_size: int = 8, peak_fraction: float = PEAK_FRACTION,
-                 peak_margin: float | Mapping[str, float] = PEAK_MARGINS):
+                 peak_margin: float | Mapping[str, float] = PEAK_MARGINS,
+                 peak_count: int = PEAK_COUNT, peak_area: float | Mapping[str, float] = PEAK_AREAS,
+                 peak_drop: float = PEAK_DROP):
         # A copy with BatchNorm folded into the convolutions: the same function, faster
         # (most under bf16); `model` itself is left as it was and may go on training.
         self.model = fold_batchnorm(copy.deepcopy(model).eval())
@@ -67,6 +90,9 @@ class SemanticPlacer:
         self.batch_size = batch_size
         self.peak_fraction = check_peak_fraction(peak_fraction)
         self.peak_margin = check_peak_margins(peak_margin)
+        self.peak_count = check_peak_count(peak_count)
+        self.peak_area = check_peak_areas(peak_area)
+        self.peak_drop = check_peak_drop(peak_drop)
         # bf16: weights cast once, not by autocast on every call (frozen weights are not
         # in autocast's cast cache). channels_last in fp32 too: the folded network took
         # 0.80x the default layout's time on a CPU without bf16 (`benchmarks/model.py`,
@@ -95,7 +121,9 @@ class SemanticPlacer:
     def config(self) -> dict:
         return {"name": self.name, "checkpoint": self.source, "bf16": self.bf16,
                 "peak_fraction": self.peak_fraction,
-                "peak_margin": self.peak_margin, **asdict(self.model.config)}
+                "peak_margin": self.peak_margin, "peak_count": self.peak_count,
+                "peak_area": self.peak_area, "peak_drop": self.peak_drop,
+                **asdict(self.model.config)}
 
     @property
     def open_vocabulary(self) -> bool:
@@ -105,13 +133,11 @@ class SemanticPlacer:
     def margin_for(self, name: str) -> float:
         """The peak margin for the object named `name`: its category's, or for a name
         outside the vocabulary the category nearest it in meaning."""
-        if not isinstance(self.peak_margin, dict):
-            return self.peak_margin
-        try:
-            category = check_object_category(name)
-        except CategoryError:
-            category = nearest_category(name)[0]
-        return self.peak_margin[category]
+        return _for_object(self.peak_margin, name)
+
+    def area_for(self, name: str) -> float:
+        """The placement disc's area for the object named `name`, as `margin_for`."""
+        return _for_object(self.peak_area, name)
 
     def predict(self, image: np.ndarray, category: str, **context) -> np.ndarray:
         """float32 H x W probabilities for the object named `category` on `image` (H x W x 3
@@ -124,7 +150,7 @@ class SemanticPlacer:
             raise SPError(f"{len(images)} images but {len(categories)} categories")
         images = [_checked_image(im) for im in images]
         conditions = _conditions(self.model, categories, self.dtype)
-        margins = [self.margin_for(name) for name in categories]
+        cuts = [(self.margin_for(name), self.area_for(name)) for name in categories]
         out = []
         for start in range(0, len(images), self.batch_size):
             chunk = images[start:start + self.batch_size]
@@ -132,11 +158,12 @@ class SemanticPlacer:
             x = x.contiguous(memory_format=torch.channels_last)
             with torch.inference_mode():
                 logits = self.network(x, conditions[start:start + self.batch_size]).float()
-            for im, lg, margin in zip(chunk, logits, margins[start:start + self.batch_size]):
+            for im, lg, (margin, area) in zip(chunk, logits, cuts[start:start + self.batch_size]):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
                                    align_corners=False)
                 prob = torch.sigmoid(lg[0, 0]).numpy().astype(np.float32)
-                out.append(peak_regions(prob, self.peak_fraction, margin))
+                prob = peak_regions(prob, self.peak_fraction, margin)
+                out.append(peak_discs(prob, area, self.peak_count, self.peak_drop))
         return out
 
     def _to_input(self, image: np.ndarray) -> torch.Tensor:
@@ -147,6 +174,16 @@ class SemanticPlacer:
             x = F.interpolate(x, size=size, mode="bilinear", align_corners=False,
                               antialias=True)
         return x[0]
+
+
+def _for_object(value: float | dict[str, float], name: str) -> float:
+    if not isinstance(value, dict):
+        return value
+    try:
+        category = check_object_category(name)
+    except CategoryError:
+        category = nearest_category(name)[0]
+    return value[category]
 
 
 def _conditions(model: CLIPUNet, names, dtype: torch.dtype) -> torch.Tensor:

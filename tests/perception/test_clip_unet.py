@@ -211,6 +211,37 @@ def test_placer_margins_follow_the_object(placer):
     assert raw.margin_for("book") == 0
 
 
+def test_placer_discs_follow_the_object(placer):
+    from sp_drake.perception.peak_regions import peak_discs
+    from sp_drake.perception.placer import PEAK_AREAS, PEAK_COUNT, PEAK_DROP
+    from sp_drake.vocabulary import OBJECT_CATEGORIES
+
+    assert (placer.peak_count, placer.peak_area, placer.peak_drop) == (
+        PEAK_COUNT, PEAK_AREAS, PEAK_DROP)
+    areas = {c: 0.3 for c in OBJECT_CATEGORIES if c != "book"} | {"books": 0.01}
+    discs = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=0,
+                                peak_count=3, peak_area=areas, peak_drop=0.5)
+    raw = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=0)
+    image = np.random.default_rng(2).integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    book, vase = discs.predict_batch([image, image], ["book", "vase"])
+    expected = peak_discs(raw.predict(image, "book"), 0.01, 3, 0.5)
+    np.testing.assert_allclose(book, expected, atol=1e-6)
+    assert 0 < (book > 0.5).sum() < (raw.predict(image, "book") > 0.5).sum()
+    np.testing.assert_allclose(vase, peak_discs(raw.predict(image, "vase"), 0.3, 3, 0.5),
+                               atol=1e-6)
+    assert discs.area_for("paperback") == 0.01 and discs.config()["peak_count"] == 3
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"peak_area": {"book": 0.01}}, "no area for cushion"),
+    ({"peak_area": 1.5}, "peak_area 1.5"),
+    ({"peak_count": -1}, "peak_count -1"),
+    ({"peak_drop": -1.0}, "peak_drop -1.0")])
+def test_placer_rejects_bad_discs(placer, options, message):
+    with pytest.raises(ConfigError, match=message):
+        SemanticPlacer.load(placer.source, precision="fp32", **options)
+
+
 @pytest.mark.parametrize("margins, message", [
     ({"book": 1.0}, "no margin for cushion, potted plant, vase"),
     ({"spaceship": 1.0}, "unknown object category"),
