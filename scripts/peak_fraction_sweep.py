@@ -54,7 +54,7 @@ def main() -> None:
                         help="logits under a region's highest where a next disc may lie")
     parser.add_argument("--per-category", action="store_true",
                         help="also score the placer's margins per category (PEAK_MARGINS) "
-                             "and, with --areas, its discs per category (PEAK_AREAS)")
+                             "and its discs per category (PEAK_AREAS)")
     parser.add_argument("--every", type=int, default=1, help="score every N-th sample")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
@@ -62,7 +62,7 @@ def main() -> None:
     decodings = [(f, 0.0, 0.0) for f in args.fractions] + [(0.0, m, 0.0) for m in args.margins]
     decodings += [(0.0, 0.0, a) for a in args.areas]
     decodings += [(0.0, PER_CATEGORY, 0.0)] if args.per_category else []
-    decodings += [(0.0, 0.0, PER_CATEGORY)] if args.per_category and args.areas else []
+    decodings += [(0.0, 0.0, PER_CATEGORY)] if args.per_category else []
     placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
     dataset = SPDataset(args.data, args.split)
     runs = {d: Evaluation(method="clip-unet", mode="paper", threshold=0.5) for d in decodings}
@@ -104,7 +104,7 @@ def main() -> None:
     result = {"data": str(args.data), "split": args.split,
               "checkpoint": args.checkpoint or "models/sp_default",
               "per_category_margins": PEAK_MARGINS if args.per_category else None,
-              "per_category_areas": PEAK_AREAS if args.per_category and args.areas else None,
+              "per_category_areas": PEAK_AREAS if args.per_category else None,
               "disc_count": args.disc_count, "disc_drop": args.disc_drop,
               "median_object_px": float(np.median(object_areas)),
               "median_object_px_per_category": {

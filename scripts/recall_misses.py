@@ -10,7 +10,7 @@ pixel lies on a target (what lowering the threshold, or placing at the map's top
 could reach there).
 
     .venv/bin/python scripts/recall_misses.py --data data/sp_rich --split val --every 6 \
-        [--checkpoint models/sp_default] [--peak-fraction F] [--peak-margin M] \
+        [--checkpoint models/sp_default] [--peak-fraction F] [--peak-margin M] [--peak-count N] \
         --out reports/recall_misses_val.json
 """
 
@@ -25,9 +25,10 @@ from tqdm import tqdm
 from sp_drake.data.dataset import SPDataset
 from sp_drake.files import atomic_write_text
 from sp_drake.metrics import score_regions
-from sp_drake.perception.peak_regions import (THRESHOLD, check_peak_fraction, check_peak_margin,
-                                               peak_regions)
-from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGINS, SemanticPlacer
+from sp_drake.perception.peak_regions import (THRESHOLD, check_peak_count, check_peak_fraction,
+                                               check_peak_margin, peak_discs, peak_regions)
+from sp_drake.perception.placer import (PEAK_AREAS, PEAK_COUNT, PEAK_DROP, PEAK_FRACTION,
+                                        PEAK_MARGINS, SemanticPlacer)
 
 SMALL_PX = 400
 OUTCOMES = ("hit", "seen, missed", "silent")
@@ -58,9 +59,13 @@ def main() -> None:
     parser.add_argument("--peak-margin", type=float, default=None,
                         help="one margin for every category (default: the placer's own, "
                              "per category)")
+    parser.add_argument("--peak-count", type=int, default=PEAK_COUNT,
+                        help="then up to this many discs a region (the placer's areas per "
+                             "category; 0: none)")
     parser.add_argument("--every", type=int, default=1, help="use every N-th sample")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
+    count = check_peak_count(args.peak_count)
     fraction = check_peak_fraction(args.peak_fraction)
     margin = None if args.peak_margin is None else check_peak_margin(args.peak_margin)
 
@@ -76,6 +81,7 @@ def main() -> None:
         raw = placer.predict(sample.rgb, sample.category)
         decoded = peak_regions(raw, fraction,
                                PEAK_MARGINS[sample.category] if margin is None else margin)
+        decoded = peak_discs(decoded, PEAK_AREAS[sample.category], count, PEAK_DROP)
         for g in ids:
             instance = sample.target == g
             outcome = instance_outcome(raw, decoded, instance)
@@ -88,6 +94,7 @@ def main() -> None:
               "checkpoint": args.checkpoint or "models/sp_default",
               "peak_fraction": fraction,
               "peak_margin": PEAK_MARGINS if margin is None else margin,
+              "peak_count": count, "peak_area": PEAK_AREAS if count else None,
               "instances": sum(total.values()),
               "all": {k: total[k] for k in OUTCOMES},
               "by_size": {s: {k: c[k] for k in OUTCOMES} for s, c in by_size.items()},
