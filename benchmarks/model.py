@@ -16,7 +16,8 @@ same run (medians over timed calls after warm-up):
   input, the decoder width of models/sp_default) as the placer runs it (BatchNorm folded,
   the network a frozen TorchScript graph) against the same folded network run eagerly and
   the unfolded one; and the folded fp32 network alone, channels_last (as the placer runs
-  it) against the default layout.
+  it) against the default layout; and the decoding of the map alone: the placer's margin
+  (cushion's) and its discs at the measured count (`--peak-count 3`).
 Writes benchmarks/results/model.json.
 
     .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]
@@ -42,8 +43,9 @@ from sp_drake.data.augment import augment  # noqa: E402
 from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, cpu_has_bf16,  # noqa: E402
                                            read_model_config)
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
-from sp_drake.perception.peak_regions import peak_regions  # noqa: E402
-from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_FRACTION, PEAK_MARGINS,  # noqa: E402
+from sp_drake.perception.peak_regions import peak_discs, peak_regions  # noqa: E402
+from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_AREAS, PEAK_DROP,  # noqa: E402
+                                        PEAK_FRACTION, PEAK_MARGINS,
                                         SemanticPlacer)
 from sp_drake.training import dice_loss  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
@@ -55,6 +57,7 @@ RECIPE_SIZE, RECIPE_BATCH = (192, 256), 16
 RECIPE_ENCODERS = ("resnet18", "efficientnet-lite2")
 PLACER_FRAME, PLACER_ENCODER, PLACER_INPUT = (240, 320), "efficientnet-lite2", (192, 256)
 WARMUP = 1
+DISCS = 3  # the disc decoding as measured (`--peak-count 3`; the placer's default is 0)
 
 
 def _model(size, bf16: bool, encoder: str = "resnet18", decoder_scale: float = 0.0,
@@ -204,8 +207,8 @@ def placer_seconds(placer: SemanticPlacer, frames: int) -> list[float]:
     return times[WARMUP:]
 
 
-def peak_regions_seconds(frames: int) -> list[float]:
-    """The placer's decoding alone, on a map of object-sized bumps over a broad region."""
+def decoding_seconds(decode, frames: int) -> list[float]:
+    """A decoding of the map alone, on a map of object-sized bumps over a broad region."""
     y, x = np.mgrid[:PLACER_FRAME[0], :PLACER_FRAME[1]]
     prob = np.full(PLACER_FRAME, 0.55, np.float32)
     for cy, cx in [(60, 80), (120, 220), (200, 150)]:
@@ -213,7 +216,7 @@ def peak_regions_seconds(frames: int) -> list[float]:
     times = []
     for _ in range(WARMUP + frames):
         t0 = time.perf_counter()
-        peak_regions(prob, PEAK_FRACTION, PEAK_MARGINS["cushion"])
+        decode(prob)
         times.append(time.perf_counter() - t0)
     return times[WARMUP:]
 
@@ -284,11 +287,17 @@ def measure_placer(args, modes) -> list[dict]:
                   f"({PLACER_INPUT[0]}x{PLACER_INPUT[1]} input) {mode} {kind} {run}: "
                   f"{row['ms_per_frame']:6.1f} ms/frame")
     rows += layout_rows(args.frames, scale)
-    decoding = round(1e3 * statistics.median(peak_regions_seconds(10 * args.frames)), 2)
-    rows.append({"part": "peak_regions", "frame": list(PLACER_FRAME),
-                 "peak_fraction": PEAK_FRACTION, "peak_margin": PEAK_MARGINS,
-                 "ms_per_frame": decoding})
-    print(f"peak regions alone, {PLACER_FRAME[0]}x{PLACER_FRAME[1]}: {decoding} ms/frame")
+    decodings = {
+        "peak_discs": (lambda p: peak_discs(p, PEAK_AREAS["cushion"], DISCS, PEAK_DROP),
+                       {"peak_count": DISCS, "peak_area": PEAK_AREAS["cushion"],
+                        "peak_drop": PEAK_DROP}),
+        "peak_regions": (lambda p: peak_regions(p, PEAK_FRACTION, PEAK_MARGINS["cushion"]),
+                         {"peak_fraction": PEAK_FRACTION,
+                          "peak_margin": PEAK_MARGINS["cushion"]})}
+    for part, (decode, settings) in decodings.items():
+        ms = round(1e3 * statistics.median(decoding_seconds(decode, 10 * args.frames)), 2)
+        rows.append({"part": part, "frame": list(PLACER_FRAME), **settings, "ms_per_frame": ms})
+        print(f"{part} alone (cushion), {PLACER_FRAME[0]}x{PLACER_FRAME[1]}: {ms} ms/frame")
     return rows
 
 

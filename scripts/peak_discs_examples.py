@@ -4,7 +4,7 @@ stood | the margins' regions (`--peak-count 0`, a margin per category) | the pla
 discs (up to PEAK_COUNT a region, no margin).
 
     .venv/bin/python scripts/peak_discs_examples.py --data data/sp_rich --split val \
-        --every 6 [--rows 4] [--categories book cushion toaster] \
+        --every 6 [--rows 4] [--categories book cushion toaster] [--scale 0.75] \
         --out docs/images/peak_discs_val.png
 """
 
@@ -34,6 +34,7 @@ def main() -> None:
     parser.add_argument("--rows", type=int, default=4)
     parser.add_argument("--count", type=int, default=3, help="discs a region at most")
     parser.add_argument("--categories", nargs="+", default=["book", "cushion", "toaster"])
+    parser.add_argument("--scale", type=float, default=1.0, help="resize the figure by this")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args()
 
@@ -60,7 +61,11 @@ def main() -> None:
             break
     if not rows:
         raise SystemExit("no image where the discs give more regions than the margins")
-    print(f"wrote {write_png(args.out, np.concatenate(rows, axis=0))}")
+    figure = np.concatenate(rows, axis=0)
+    if args.scale != 1.0:
+        figure = cv2.resize(figure, None, fx=args.scale, fy=args.scale,
+                            interpolation=cv2.INTER_AREA)
+    print(f"wrote {write_png(args.out, figure)}")
 
 
 if __name__ == "__main__":

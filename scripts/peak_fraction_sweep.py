@@ -63,7 +63,8 @@ def main() -> None:
     decodings += [(0.0, 0.0, a) for a in args.areas]
     decodings += [(0.0, PER_CATEGORY, 0.0)] if args.per_category else []
     decodings += [(0.0, 0.0, PER_CATEGORY)] if args.per_category else []
-    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
+    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0,
+                                 peak_count=0)
     dataset = SPDataset(args.data, args.split)
     runs = {d: Evaluation(method="clip-unet", mode="paper", threshold=0.5) for d in decodings}
     areas = {d: [] for d in decodings}

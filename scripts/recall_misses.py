@@ -69,7 +69,8 @@ def main() -> None:
     fraction = check_peak_fraction(args.peak_fraction)
     margin = None if args.peak_margin is None else check_peak_margin(args.peak_margin)
 
-    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0)
+    placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0,
+                                 peak_count=0)
     dataset = SPDataset(args.data, args.split)
     by_category, by_size = {}, {"small": Counter(), "large": Counter()}
     images = {}

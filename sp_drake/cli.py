@@ -371,6 +371,18 @@ def _esp_episodes(args) -> int:
     return 0
 
 
+PER_CATEGORY = "per-category"
+
+
+def _margin_arg(text: str) -> float | str:
+    """--peak-margin's value: a number where it reads as one, else the text (PER_CATEGORY,
+    or a mistake that `check_peak_margin` then names in one line)."""
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
 def _peak_option(args) -> dict:
     """clip-unet's `peak_fraction`, `peak_margin`, `peak_count` and `peak_area` where the
     command line sets them (else the placer's own)."""
@@ -380,7 +392,11 @@ def _peak_option(args) -> dict:
     options = {}
     if args.peak_fraction is not None:
         options["peak_fraction"] = check_peak_fraction(args.peak_fraction)
-    if args.peak_margin is not None:
+    if args.peak_margin == PER_CATEGORY:
+        from sp_drake.perception.placer import PEAK_MARGINS
+
+        options["peak_margin"] = PEAK_MARGINS
+    elif args.peak_margin is not None:
         options["peak_margin"] = check_peak_margin(args.peak_margin)
     if args.peak_count is not None:
         options["peak_count"] = check_peak_count(args.peak_count)
@@ -393,14 +409,15 @@ def _add_peak_flag(parser) -> None:
     parser.add_argument("--peak-fraction", type=float, default=None,
                         help="clip-unet: keep, in each region over 0.5, the pixels within "
                              "this fraction of its peak probability (default 0: off)")
-    parser.add_argument("--peak-margin", type=float, default=None,
+    parser.add_argument("--peak-margin", type=_margin_arg, default=None,
                         help="clip-unet: keep, in each region over 0.5, the pixels whose "
                              "logit is within this margin of its peak's, for every object "
-                             "(default: a margin per category, 1.25 to 2.5; 0: off; both 0: "
-                             "every pixel)")
+                             f"(default {PER_CATEGORY}: a margin per category, 1.25 to 2.5; "
+                             "0: off; both 0: every pixel)")
     parser.add_argument("--peak-count", type=int, default=None,
                         help="clip-unet: then cut each region into up to this many "
-                             "object-sized discs at its peaks (default 0: off)")
+                             "object-sized discs at its peaks (default 0: off; measured "
+                             "at 3 with --peak-margin 0)")
     parser.add_argument("--peak-area", type=float, default=None,
                         help="clip-unet: the discs' area as a share of the image, for every "
                              "object (default: one per category, 0.009 to 0.016)")

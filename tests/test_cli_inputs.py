@@ -42,6 +42,8 @@ def _error(capsys) -> str:
       "--peak-margin", "-2"], "peak_margin -2.0: expected a finite number >= 0"),
     (["predict", "--image", "i.png", "--object", "book", "--out", "o/p.png",
       "--peak-count", "-1"], "peak_count -1: expected an integer >= 0"),
+    (["eval", "--data", "d", "--method", "clip-unet", "--out", "o", "--peak-margin", "wide"],
+     "peak_margin 'wide': expected a finite number >= 0"),
     (["eval", "--data", "d", "--method", "clip-unet", "--out", "o", "--peak-area", "2"],
      "peak_area 2.0: expected a share of the image in (0, 1)"),
 ])
@@ -82,3 +84,17 @@ def test_a_1x1_gray_photo_gets_a_prediction_at_its_size(tmp_path):
     prob = np.load(tmp_path / "not" / "yet" / "vase_prob.npy")
     assert prob.shape == (1, 1) and 0 <= prob[0, 0] <= 1
     assert cv2.imread(str(out)).shape == (1, 1, 3)
+
+
+def test_peak_flags_reach_the_placer_and_per_category_names_the_margins_of_before():
+    import argparse
+
+    from sp_drake.cli import _margin_arg, _peak_option
+    from sp_drake.perception.placer import PEAK_MARGINS
+
+    flags = argparse.Namespace(peak_fraction=None, peak_margin=_margin_arg("per-category"),
+                               peak_count=0, peak_area=None)
+    assert _peak_option(flags) == {"peak_margin": PEAK_MARGINS, "peak_count": 0}
+    flags = argparse.Namespace(peak_fraction=0.9, peak_margin=_margin_arg("2"),
+                               peak_count=None, peak_area=0.02)
+    assert _peak_option(flags) == {"peak_fraction": 0.9, "peak_margin": 2.0, "peak_area": 0.02}

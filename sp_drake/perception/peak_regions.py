@@ -102,11 +102,6 @@ def peak_regions(prob: np.ndarray, peak_fraction: float = 0.0,
     return np.where(dropped, np.float32(THRESHOLD), prob).astype(np.float32)
 
 
-def _logit(p: np.ndarray) -> np.ndarray:
-    p = np.clip(p.astype(np.float64), THRESHOLD, _BELOW_ONE)
-    return np.log(p) - np.log1p(-p)
-
-
 def peak_discs(prob: np.ndarray, area: float, count: int, drop: float) -> np.ndarray:
     """`prob` (H x W float32) with each 8-connected region over THRESHOLD cut down to up to
     `count` discs of `area` (a share of the image): the first around the region's highest
@@ -122,19 +117,21 @@ def peak_discs(prob: np.ndarray, area: float, count: int, drop: float) -> np.nda
     radius = math.sqrt(area * prob.size / math.pi)
     apart = (2 * radius + 2) ** 2
     ys, xs = np.nonzero(above)
+    values = prob[ys, xs]
     labels = regions[ys, xs]
-    order = np.argsort(labels, kind="stable")
+    order = np.argsort(labels, kind="stable") if n > 2 else np.arange(len(ys))
     starts = np.searchsorted(labels[order], np.arange(1, n + 1))
     keep = np.zeros(len(ys), bool)
     for start, end in zip(starts[:-1], starts[1:]):
         pixels = order[start:end]
-        y, x = ys[pixels], xs[pixels]
-        logit = _logit(prob[y, x])
-        free = logit >= logit.max() - drop
+        y, x, v = ys[pixels], xs[pixels], values[pixels]
+        top = min(float(v.max()), _BELOW_ONE)  # probabilities rank as logits do
+        floor = 1.0 / (1.0 + math.exp(min(drop - math.log(top / (1.0 - top)), 700.0)))
+        free = v >= np.float32(floor)
         for _ in range(count):
             if not free.any():
                 break
-            j = np.flatnonzero(free)[np.argmax(logit[free])]
+            j = np.flatnonzero(free)[np.argmax(v[free])]
             d2 = (y - y[j]) ** 2 + (x - x[j]) ** 2
             keep[pixels[d2 <= radius ** 2]] = True
             free &= d2 > apart

@@ -142,6 +142,7 @@ def test_a_next_disc_only_where_its_logit_is_within_the_drop():
     # the seats' peaks are 0.2 and 0.4 logits under the first one (bumps 1.0, 0.8, 0.6)
     assert _regions(peak_discs(prob, area, count=3, drop=0.1))[0] == 1
     assert _regions(peak_discs(prob, area, count=3, drop=0.3))[0] == 2
+    assert _regions(peak_discs(prob, area, count=3, drop=1e6))[0] == 3  # any finite drop
 
 
 def test_discs_never_touch_so_each_stays_its_own_region():
