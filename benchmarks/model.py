@@ -16,8 +16,8 @@ same run (medians over timed calls after warm-up):
   input, the decoder width of models/sp_default) as the placer runs it (BatchNorm folded,
   the network a frozen TorchScript graph) against the same folded network run eagerly and
   the unfolded one; and the folded fp32 network alone, channels_last (as the placer runs
-  it) against the default layout; and the decoding of the map alone: the placer's margin
-  (cushion's) and its discs at the measured count (`--peak-count 3`).
+  it) against the default layout; and the decoding of the map alone: the placer's discs
+  and the margin of before (cushion's).
 Writes benchmarks/results/model.json.
 
     .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]
@@ -44,8 +44,8 @@ from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, cpu_has_bf16, 
                                            read_model_config)
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
 from sp_drake.perception.peak_regions import peak_discs, peak_regions  # noqa: E402
-from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_AREAS, PEAK_DROP,  # noqa: E402
-                                        PEAK_FRACTION, PEAK_MARGINS,
+from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_AREAS, PEAK_COUNT,  # noqa: E402
+                                        PEAK_DROP, PEAK_FRACTION, PEAK_MARGINS,
                                         SemanticPlacer)
 from sp_drake.training import dice_loss  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
@@ -57,7 +57,6 @@ RECIPE_SIZE, RECIPE_BATCH = (192, 256), 16
 RECIPE_ENCODERS = ("resnet18", "efficientnet-lite2")
 PLACER_FRAME, PLACER_ENCODER, PLACER_INPUT = (240, 320), "efficientnet-lite2", (192, 256)
 WARMUP = 1
-DISCS = 3  # the disc decoding as measured (`--peak-count 3`; the placer's default is 0)
 
 
 def _model(size, bf16: bool, encoder: str = "resnet18", decoder_scale: float = 0.0,
@@ -288,8 +287,8 @@ def measure_placer(args, modes) -> list[dict]:
                   f"{row['ms_per_frame']:6.1f} ms/frame")
     rows += layout_rows(args.frames, scale)
     decodings = {
-        "peak_discs": (lambda p: peak_discs(p, PEAK_AREAS["cushion"], DISCS, PEAK_DROP),
-                       {"peak_count": DISCS, "peak_area": PEAK_AREAS["cushion"],
+        "peak_discs": (lambda p: peak_discs(p, PEAK_AREAS["cushion"], PEAK_COUNT, PEAK_DROP),
+                       {"peak_count": PEAK_COUNT, "peak_area": PEAK_AREAS["cushion"],
                         "peak_drop": PEAK_DROP}),
         "peak_regions": (lambda p: peak_regions(p, PEAK_FRACTION, PEAK_MARGINS["cushion"]),
                          {"peak_fraction": PEAK_FRACTION,

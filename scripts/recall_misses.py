@@ -10,7 +10,8 @@ pixel lies on a target (what lowering the threshold, or placing at the map's top
 could reach there).
 
     .venv/bin/python scripts/recall_misses.py --data data/sp_rich --split val --every 6 \
-        [--checkpoint models/sp_default] [--peak-fraction F] [--peak-margin M] [--peak-count N] \
+        [--checkpoint models/sp_default] [--peak-fraction F] [--peak-margin M] \
+        [--margins-per-category] [--peak-count N] \
         --out reports/recall_misses_val.json
 """
 
@@ -28,7 +29,7 @@ from sp_drake.metrics import score_regions
 from sp_drake.perception.peak_regions import (THRESHOLD, check_peak_count, check_peak_fraction,
                                                check_peak_margin, peak_discs, peak_regions)
 from sp_drake.perception.placer import (PEAK_AREAS, PEAK_COUNT, PEAK_DROP, PEAK_FRACTION,
-                                        PEAK_MARGINS, SemanticPlacer)
+                                        PEAK_MARGIN, PEAK_MARGINS, SemanticPlacer)
 
 SMALL_PX = 400
 OUTCOMES = ("hit", "seen, missed", "silent")
@@ -56,9 +57,10 @@ def main() -> None:
     parser.add_argument("--split", default="val", choices=["val", "test"])
     parser.add_argument("--checkpoint", default=None)
     parser.add_argument("--peak-fraction", type=float, default=PEAK_FRACTION)
-    parser.add_argument("--peak-margin", type=float, default=None,
-                        help="one margin for every category (default: the placer's own, "
-                             "per category)")
+    parser.add_argument("--peak-margin", type=float, default=PEAK_MARGIN,
+                        help="one margin for every category (default: the placer's own)")
+    parser.add_argument("--margins-per-category", action="store_true",
+                        help="the margins per category of before (PEAK_MARGINS) instead")
     parser.add_argument("--peak-count", type=int, default=PEAK_COUNT,
                         help="then up to this many discs a region (the placer's areas per "
                              "category; 0: none)")
@@ -67,7 +69,7 @@ def main() -> None:
     args = parser.parse_args()
     count = check_peak_count(args.peak_count)
     fraction = check_peak_fraction(args.peak_fraction)
-    margin = None if args.peak_margin is None else check_peak_margin(args.peak_margin)
+    margin = None if args.margins_per_category else check_peak_margin(args.peak_margin)
 
     placer = SemanticPlacer.load(args.checkpoint, peak_fraction=0.0, peak_margin=0.0,
                                  peak_count=0)

@@ -412,12 +412,12 @@ def _add_peak_flag(parser) -> None:
     parser.add_argument("--peak-margin", type=_margin_arg, default=None,
                         help="clip-unet: keep, in each region over 0.5, the pixels whose "
                              "logit is within this margin of its peak's, for every object "
-                             f"(default {PER_CATEGORY}: a margin per category, 1.25 to 2.5; "
-                             "0: off; both 0: every pixel)")
+                             "(default 0: off; with --peak-count 0 and both 0: every pixel; "
+                             f"{PER_CATEGORY}: the margins per category of before, 1.25 to "
+                             "2.5)")
     parser.add_argument("--peak-count", type=int, default=None,
                         help="clip-unet: then cut each region into up to this many "
-                             "object-sized discs at its peaks (default 0: off; measured "
-                             "at 3 with --peak-margin 0)")
+                             "object-sized discs at its peaks (default 3; 0: off)")
     parser.add_argument("--peak-area", type=float, default=None,
                         help="clip-unet: the discs' area as a share of the image, for every "
                              "object (default: one per category, 0.009 to 0.016)")

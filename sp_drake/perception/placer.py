@@ -1,10 +1,11 @@
 """`SemanticPlacer`: a trained CLIP-UNet as an SP method — RGB image of any size and an
 object name in, float32 placement probabilities at the image's size out. A model with the
 sentence text encoder takes any object name; the others take the trained categories and
-their aliases. Each region over 0.5 is cut down to the pixels near its peak
-(`peak_regions`), by a margin in logits that depends on the object: regions for small
-objects are cut tighter. `peak_fraction=0, peak_margin=0` gives the network's probabilities
-as they are."""
+their aliases. Each region over 0.5 is cut into up to three discs of an object's area
+around its peaks (`peak_discs`; the area depends on the object), so a sofa or a shelf gets
+a placement at each place it rates best, not one region over all of it. The margin cut of
+before (`peak_regions`, `peak_margin=PEAK_MARGINS`) remains. `peak_count=0` with no margin
+or fraction gives the network's probabilities as they are."""
 
 import copy
 import warnings
@@ -26,19 +27,21 @@ from sp_drake.shipped import shipped_model_dir
 from sp_drake.vocabulary import OBJECT_CATEGORIES, check_object_category
 
 DEFAULT_MODEL = shipped_model_dir(missing_ok=True)
-# Chosen on val, per category (model card, "Peak regions"): the tightest margin whose
-# regions are as large as a typical object's mask, or as the category's own objects'
-# where those are smaller (books, alarm clocks, cushions).
+# The placer's default cuts no region by fraction or margin: its discs do the cutting.
+# PEAK_MARGINS is the decoding of before, chosen on val per category (model card, "Peak
+# regions"): the tightest margin whose regions are as large as a typical object's mask,
+# or as the category's own objects' where those are smaller.
 PEAK_FRACTION = 0.0
+PEAK_MARGIN = 0.0
 PEAK_MARGINS = {"alarm clock": 2.0, "book": 1.25, "cushion": 2.5, "laptop": 2.0,
                 "potted plant": 2.0, "table lamp": 1.75, "toaster": 1.25, "trash can": 2.0,
                 "vase": 2.0}
-# Object-sized placements (`peak_discs`), off by default (PEAK_COUNT 0): up to PEAK_COUNT
-# discs a region, at peaks within PEAK_DROP logits of its highest. A disc's area, a share
-# of the image, is per category the smallest whose placements' median area on val is that
-# of a typical object's mask, or of the category's own where those are smaller (model
-# card, "Peak regions").
-PEAK_COUNT = 0
+# Object-sized placements (`peak_discs`): up to PEAK_COUNT discs a region, at peaks within
+# PEAK_DROP logits of its highest (count and drop chosen on val). A disc's area, a share of
+# the image, is per category the smallest whose discs' median area on val is that of a
+# typical object's mask, or of the category's own where those are smaller (model card,
+# "Peak regions").
+PEAK_COUNT = 3
 PEAK_DROP = 1.0
 PEAK_AREAS = {"alarm clock": 0.011, "book": 0.009, "cushion": 0.016, "laptop": 0.014,
               "potted plant": 0.013, "table lamp": 0.015, "toaster": 0.014, "trash can": 0.013,
@@ -79,7 +82,7 @@ class SemanticPlacer:
 
     def __init__(self, model: CLIPUNet, *, source: str = "", precision: str = "auto",
                  batch_size: int = 8, peak_fraction: float = PEAK_FRACTION,
-                 peak_margin: float | Mapping[str, float] = PEAK_MARGINS,
+                 peak_margin: float | Mapping[str, float] = PEAK_MARGIN,
                  peak_count: int = PEAK_COUNT, peak_area: float | Mapping[str, float] = PEAK_AREAS,
                  peak_drop: float = PEAK_DROP):
         # A copy with BatchNorm folded into the convolutions: the same function, faster

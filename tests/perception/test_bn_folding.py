@@ -50,7 +50,7 @@ def test_a_training_model_is_refused():
 
 def test_the_placer_folds_a_copy_and_predicts_as_the_model_does():
     model = _model("efficientnet-lite0")
-    placer = SemanticPlacer(model, precision="fp32")
+    placer = SemanticPlacer(model, precision="fp32", peak_margin=0, peak_count=0)  # the map
     assert _batchnorms(model) > 0 and _batchnorms(placer.model) == 0
     image = np.random.default_rng(0).integers(0, 256, (*SIZE, 3), dtype=np.uint8)
     x = torch.from_numpy(image).permute(2, 0, 1).float()[None] / 255

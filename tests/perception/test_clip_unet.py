@@ -179,17 +179,17 @@ def test_placer_graph_is_the_network(encoder, text, clip_model):
 
 def test_placer_cuts_its_regions_down_to_their_peaks(placer):
     from sp_drake.perception.peak_regions import peak_regions
-    from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGINS
+    from sp_drake.perception.placer import PEAK_FRACTION, PEAK_MARGIN
 
     image = np.random.default_rng(2).integers(0, 256, (48, 64, 3), dtype=np.uint8)
-    assert (placer.peak_fraction, placer.peak_margin) == (PEAK_FRACTION, PEAK_MARGINS)
-    assert placer.config()["peak_margin"] == PEAK_MARGINS
+    assert (placer.peak_fraction, placer.peak_margin) == (PEAK_FRACTION, PEAK_MARGIN)
+    assert placer.config()["peak_margin"] == PEAK_MARGIN
     raw = SemanticPlacer.load(placer.source, precision="fp32", peak_fraction=0,
-                              peak_margin=0).predict(image, "book")
+                              peak_margin=0, peak_count=0).predict(image, "book")
     # an untrained model's map is nearly flat: only a fraction near 1 or a tiny margin cuts it
     for cut in ({"peak_fraction": 0.999, "peak_margin": 0}, {"peak_margin": 0.002}):
-        decoded = SemanticPlacer.load(placer.source, precision="fp32", **cut).predict(
-            image, "book")
+        decoded = SemanticPlacer.load(placer.source, precision="fp32", peak_count=0,
+                                      **cut).predict(image, "book")
         assert 0 < (decoded > 0.5).sum() < (raw > 0.5).sum()
         np.testing.assert_allclose(decoded, peak_regions(raw, cut.get("peak_fraction", 0.0),
                                                          cut["peak_margin"]), atol=1e-6)
@@ -200,8 +200,9 @@ def test_placer_margins_follow_the_object(placer):
     from sp_drake.vocabulary import OBJECT_CATEGORIES
 
     margins = {c: 0.0 for c in OBJECT_CATEGORIES if c != "book"} | {"Books": 0.002}
-    per_category = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=margins)
-    raw = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=0)
+    per_category = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=margins,
+                                       peak_count=0)
+    raw = SemanticPlacer.load(placer.source, precision="fp32", peak_count=0)
     image = np.random.default_rng(2).integers(0, 256, (48, 64, 3), dtype=np.uint8)
     book, cushion = per_category.predict_batch([image, image], ["book", "cushions"])
     np.testing.assert_allclose(book, peak_regions(raw.predict(image, "book"), 0, 0.002),
@@ -221,7 +222,7 @@ def test_placer_discs_follow_the_object(placer):
     areas = {c: 0.3 for c in OBJECT_CATEGORIES if c != "book"} | {"books": 0.01}
     discs = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=0,
                                 peak_count=3, peak_area=areas, peak_drop=0.5)
-    raw = SemanticPlacer.load(placer.source, precision="fp32", peak_margin=0)
+    raw = SemanticPlacer.load(placer.source, precision="fp32", peak_count=0)
     image = np.random.default_rng(2).integers(0, 256, (48, 64, 3), dtype=np.uint8)
     book, vase = discs.predict_batch([image, image], ["book", "vase"])
     expected = peak_discs(raw.predict(image, "book"), 0.01, 3, 0.5)

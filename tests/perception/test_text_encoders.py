@@ -98,11 +98,13 @@ def test_any_name_gets_a_prediction(sentence_model, image):
 
 
 def test_a_name_outside_the_vocabulary_is_cut_by_its_nearest_category(sentence_model):
-    from sp_drake.perception.placer import PEAK_MARGINS
+    from sp_drake.perception.placer import PEAK_AREAS, PEAK_MARGINS
 
     placer = SemanticPlacer(sentence_model, precision="fp32")
-    assert placer.margin_for("paperback") == PEAK_MARGINS["book"] != PEAK_MARGINS["cushion"]
-    assert placer.margin_for("throw pillow") == PEAK_MARGINS["cushion"]
+    assert placer.area_for("paperback") == PEAK_AREAS["book"] != PEAK_AREAS["cushion"]
+    assert placer.area_for("throw pillow") == PEAK_AREAS["cushion"]
+    margins = SemanticPlacer(sentence_model, precision="fp32", peak_margin=PEAK_MARGINS)
+    assert margins.margin_for("paperback") == PEAK_MARGINS["book"] != PEAK_MARGINS["cushion"]
 
 
 def test_a_saved_model_needs_no_sentence_model_for_trained_names(sentence_model, image,
