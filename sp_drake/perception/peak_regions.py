@@ -78,6 +78,13 @@ def check_peak_drop(value) -> float:
     return float(value)
 
 
+def _below_peak(peak, margin: float) -> np.ndarray:
+    """The probability whose logit is `margin` below that of `peak` (a probability or an
+    array of them, taken as at least THRESHOLD; a peak of 1.0 as the float32 under it)."""
+    top = np.clip(np.asarray(peak, np.float64), THRESHOLD, _BELOW_ONE)
+    return 1.0 / (1.0 + np.exp(np.minimum(margin - (np.log(top) - np.log1p(-top)), 700.0)))
+
+
 def peak_regions(prob: np.ndarray, peak_fraction: float = 0.0,
                  peak_margin: float = 0.0) -> np.ndarray:
     """`prob` (H x W float32) with each 8-connected region over THRESHOLD cut down to its
@@ -95,9 +102,7 @@ def peak_regions(prob: np.ndarray, peak_fraction: float = 0.0,
     np.maximum.at(peaks, regions.ravel()[inside], prob.ravel()[inside])
     cut = peak_fraction * peaks.astype(np.float64)
     if peak_margin:
-        top = np.clip(peaks.astype(np.float64), THRESHOLD, _BELOW_ONE)  # [0]: background
-        logit = np.log(top) - np.log1p(-top)
-        cut = np.maximum(cut, 1.0 / (1.0 + np.exp(peak_margin - logit)))
+        cut = np.maximum(cut, _below_peak(peaks, peak_margin))  # [0]: background
     dropped = above & (prob < cut.astype(np.float32)[regions])
     return np.where(dropped, np.float32(THRESHOLD), prob).astype(np.float32)
 
@@ -125,9 +130,7 @@ def peak_discs(prob: np.ndarray, area: float, count: int, drop: float) -> np.nda
     for start, end in zip(starts[:-1], starts[1:]):
         pixels = order[start:end]
         y, x, v = ys[pixels], xs[pixels], values[pixels]
-        top = min(float(v.max()), _BELOW_ONE)  # probabilities rank as logits do
-        floor = 1.0 / (1.0 + math.exp(min(drop - math.log(top / (1.0 - top)), 700.0)))
-        free = v >= np.float32(floor)
+        free = v >= np.float32(_below_peak(v.max(), drop))  # probabilities rank as logits do
         for _ in range(count):
             if not free.any():
                 break
