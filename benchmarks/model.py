@@ -14,8 +14,8 @@ same run (medians over timed calls after warm-up):
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
   input, the decoder width of models/sp_default) as the placer runs it (BatchNorm folded,
-  the network a frozen TorchScript graph) against the same folded network run eagerly and
-  the unfolded one; and the folded fp32 network alone, channels_last (as the placer runs
+  in fp32 the network run by ONNX Runtime) against the same folded network as a frozen
+  TorchScript graph (the placer's runtime under bf16), run eagerly, and the unfolded one; and the folded fp32 network alone, channels_last (as the placer runs
   it) against the default layout; and the decoding of the map alone: the placer's discs
   and the margin of before (cushion's).
 Writes benchmarks/results/model.json.
@@ -223,7 +223,8 @@ def decoding_seconds(decode, frames: int) -> list[float]:
 def layout_rows(frames: int, scale: float) -> list[dict]:
     """The placer's folded fp32 network alone, channels_last (as the placer runs it)
     against the default layout, timed alternately on one input."""
-    placer = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale), precision="fp32")
+    placer = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale), precision="fp32",
+                            runtime="torch")
     nets = {"channels_last": placer.model,
             "contiguous": copy.deepcopy(placer.model).to(memory_format=torch.contiguous_format)}
     x = torch.rand(1, 3, *PLACER_INPUT)
@@ -252,10 +253,10 @@ def shipped_decoder_scale() -> float:
 
 
 def measure_placer(args, modes) -> list[dict]:
-    """The placer as it runs (BatchNorm folded, the frozen graph) against the same folded
-    network run eagerly and against the unfolded one, timed alternately per precision (the
-    same load for all); the frames include the decoding into peak regions, which is also
-    timed alone."""
+    """The placer as it runs (BatchNorm folded; in fp32 ONNX Runtime, under bf16 the frozen
+    graph) against the same folded network as a frozen graph, run eagerly, and the unfolded
+    one, timed alternately per precision (the same load for all); the frames include the
+    decoding into discs, which is also timed alone."""
     if PLACER_ENCODER not in ENCODER_CHANNELS:
         print(f"encoder {PLACER_ENCODER} not available: placer rows skipped")
         return []
@@ -263,12 +264,16 @@ def measure_placer(args, modes) -> list[dict]:
     scale = shipped_decoder_scale()
     for mode in modes:
         variants = {("folded", "graph"): SemanticPlacer(
-            _model(PLACER_INPUT, False, PLACER_ENCODER, scale), precision=mode)}
+            _model(PLACER_INPUT, False, PLACER_ENCODER, scale), precision=mode, runtime="torch")}
+        if mode == "fp32":
+            variants[("folded", "onnxruntime")] = SemanticPlacer(
+                _model(PLACER_INPUT, False, PLACER_ENCODER, scale), precision=mode,
+                runtime="onnxruntime")
         eager = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
-                               precision=mode)
+                               precision=mode, runtime="torch")
         eager.network = eager.model
         unfolded = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
-                                  precision=mode)
+                                  precision=mode, runtime="torch")
         unfolded.network = _model(PLACER_INPUT, mode == "bf16", PLACER_ENCODER, scale).eval().to(
             unfolded.dtype)
         variants |= {("folded", "eager"): eager, ("unfolded", "eager"): unfolded}

@@ -5,7 +5,8 @@ their aliases. Each region over 0.5 is cut into up to three discs of an object's
 around its peaks (`peak_discs`; the area depends on the object), so a sofa or a shelf gets
 a placement at each place it rates best, not one region over all of it. The margin cut of
 before (`peak_regions`, `peak_margin=PEAK_MARGINS`) remains. `peak_count=0` with no margin
-or fraction gives the network's probabilities as they are."""
+or fraction gives the network's probabilities as they are. In fp32 the network runs in ONNX
+Runtime, under bf16 as a frozen TorchScript graph (`runtime`)."""
 
 import copy
 import warnings
@@ -19,6 +20,7 @@ import torch.nn.functional as F
 from sp_drake.errors import CategoryError, CheckpointError, ConfigError, ImageError, SPError
 from sp_drake.perception.bn_folding import fold_batchnorm
 from sp_drake.perception.clip_unet import CLIPUNet, read_model, use_bf16
+from sp_drake.perception.onnx_network import OnnxNetwork
 from sp_drake.perception.peak_regions import (check_peak_area, check_peak_count, check_peak_drop,
                                                check_peak_fraction, check_peak_margin,
                                                peak_discs, peak_regions)
@@ -46,6 +48,8 @@ PEAK_DROP = 1.0
 PEAK_AREAS = {"alarm clock": 0.011, "book": 0.009, "cushion": 0.016, "laptop": 0.014,
               "potted plant": 0.013, "table lamp": 0.015, "toaster": 0.014, "trash can": 0.013,
               "vase": 0.013}
+# What runs the network: "auto" picks by precision (`_runtime`).
+RUNTIMES = ("auto", "torch", "onnxruntime")
 
 
 def check_peak_margins(value) -> float | dict[str, float]:
@@ -84,7 +88,7 @@ class SemanticPlacer:
                  batch_size: int = 8, peak_fraction: float = PEAK_FRACTION,
                  peak_margin: float | Mapping[str, float] = PEAK_MARGIN,
                  peak_count: int = PEAK_COUNT, peak_area: float | Mapping[str, float] = PEAK_AREAS,
-                 peak_drop: float = PEAK_DROP):
+                 peak_drop: float = PEAK_DROP, runtime: str = "auto"):
         # A copy with BatchNorm folded into the convolutions: the same function, faster
         # (most under bf16); `model` itself is left as it was and may go on training.
         self.model = fold_batchnorm(copy.deepcopy(model).eval())
@@ -102,7 +106,9 @@ class SemanticPlacer:
         # part placer)
         self.dtype = torch.bfloat16 if self.bf16 else torch.float32
         self.model = self.model.to(dtype=self.dtype, memory_format=torch.channels_last)
-        self.network = _frozen_graph(self.model, self.dtype)
+        self.runtime = _runtime(runtime, self.bf16)
+        self.network = (_frozen_graph(self.model, self.dtype) if self.runtime == "torch"
+                        else OnnxNetwork(self.model, *_example_inputs(self.model, self.dtype)))
 
     @staticmethod
     def has_default() -> bool:
@@ -123,6 +129,7 @@ class SemanticPlacer:
 
     def config(self) -> dict:
         return {"name": self.name, "checkpoint": self.source, "bf16": self.bf16,
+                "runtime": self.runtime,
                 "peak_fraction": self.peak_fraction,
                 "peak_margin": self.peak_margin, "peak_count": self.peak_count,
                 "peak_area": self.peak_area, "peak_drop": self.peak_drop,
@@ -195,14 +202,32 @@ def _conditions(model: CLIPUNet, names, dtype: torch.dtype) -> torch.Tensor:
     return conditions.to(dtype) if conditions.is_floating_point() else conditions
 
 
+def _runtime(name: str, bf16: bool) -> str:
+    """`name` as the runtime the network runs in; "auto": torch under bf16 (its bf16
+    kernels), ONNX Runtime otherwise (the faster in fp32 on these CPUs)."""
+    if name not in RUNTIMES:
+        raise ConfigError(f"runtime {name!r}: expected one of {', '.join(RUNTIMES)}")
+    if name == "auto":
+        return "torch" if bf16 else "onnxruntime"
+    if name == "onnxruntime" and bf16:
+        raise ConfigError("runtime 'onnxruntime' runs fp32 only; pass precision='fp32' "
+                          "or runtime 'torch' for bf16")
+    return name
+
+
+def _example_inputs(model: CLIPUNet, dtype: torch.dtype) -> tuple[torch.Tensor, torch.Tensor]:
+    """One image at the model's input size and one condition, to trace the network on."""
+    image = torch.zeros(1, 3, *model.config.input_size, dtype=dtype)
+    return image, _conditions(model, [OBJECT_CATEGORIES[0]], dtype)
+
+
 def _frozen_graph(model: CLIPUNet, dtype: torch.dtype) -> torch.jit.ScriptModule:
     """`model`'s forward traced and frozen into one TorchScript graph: the same function
     without eager mode's Python call per layer, which EfficientNet-Lite's many small layers
     pay on every frame (a 240 x 320 frame 0.85x the eager time on 2 cores of an AMD EPYC,
     fp32; `benchmarks/model.py`, part placer). Traced on one image; the graph takes any
     batch at the model's input size."""
-    image = torch.zeros(1, 3, *model.config.input_size, dtype=dtype)
-    condition = _conditions(model, [OBJECT_CATEGORIES[0]], dtype)
+    image, condition = _example_inputs(model, dtype)
     with warnings.catch_warnings():  # torch.jit's deprecation notes; the shape check traced
         warnings.simplefilter("ignore", FutureWarning)
         warnings.simplefilter("ignore", torch.jit.TracerWarning)

@@ -166,15 +166,34 @@ def test_placer_batch_matches_single_predictions(placer):
         np.testing.assert_allclose(prob, placer.predict(image, category), atol=1e-5)
 
 
-@pytest.mark.parametrize("encoder,text", [("resnet18", "learned"), ("clip-rn50", "clip")])
-def test_placer_graph_is_the_network(encoder, text, clip_model):
+@pytest.mark.parametrize("runtime", ["torch", "onnxruntime"])
+@pytest.mark.parametrize("encoder,text", [("resnet18", "learned"), ("clip-rn50", "clip"),
+                                          ("efficientnet-lite0", "learned")])
+def test_placer_graph_is_the_network(encoder, text, runtime, clip_model):
     model = clip_model if encoder == "clip-rn50" else _model(encoder, text)
-    placer = SemanticPlacer(model, precision="fp32")
+    placer = SemanticPlacer(model, precision="fp32", runtime=runtime)
+    assert placer.runtime == runtime == placer.config()["runtime"]
     x = torch.rand(3, 3, *SIZE).contiguous(memory_format=torch.channels_last)
     ids = placer.model.text.encode(["vase", "book", "laptop"])
     with torch.inference_mode():
-        torch.testing.assert_close(placer.network(x, ids), placer.model(x, ids))
-        assert not torch.equal(placer.network(x, ids)[0], placer.network(x, ids)[1])
+        expected = placer.model(x, ids)
+        got = placer.network(x, ids)
+        torch.testing.assert_close(got, expected, rtol=1e-4, atol=1e-4 * float(expected.abs().max()))
+        assert not torch.equal(got[0], got[1])
+        # the exported graph takes any batch size
+        torch.testing.assert_close(placer.network(x[1:], ids[1:]), got[1:], rtol=1e-4, atol=1e-4)
+
+
+def test_placer_runtime_follows_the_precision():
+    from sp_drake.errors import ConfigError
+
+    model = _model("resnet18")
+    assert SemanticPlacer(model, precision="fp32").runtime == "onnxruntime"
+    assert SemanticPlacer(model, precision="bf16").runtime == "torch"
+    with pytest.raises(ConfigError, match="fp32 only"):
+        SemanticPlacer(model, precision="bf16", runtime="onnxruntime")
+    with pytest.raises(ConfigError, match="runtime 'tensorrt'"):
+        SemanticPlacer(model, precision="fp32", runtime="tensorrt")
 
 
 def test_placer_cuts_its_regions_down_to_their_peaks(placer):
