@@ -15,9 +15,10 @@ same run (medians over timed calls after warm-up):
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
   input, the decoder width of models/sp_default) as the placer runs it (BatchNorm folded,
   in fp32 the network run by ONNX Runtime) against the same folded network as a frozen
-  TorchScript graph (the placer's runtime under bf16), run eagerly, and the unfolded one; and the folded fp32 network alone, channels_last (as the placer runs
-  it) against the default layout; and the decoding of the map alone: the placer's discs
-  and the margin of before (cushion's).
+  TorchScript graph (the placer's runtime under bf16), run eagerly, and the unfolded one;
+  and the folded fp32 network alone, channels_last, as a frozen graph against the default
+  layout; and the decoding of the map alone: the placer's discs and the margin of before
+  (cushion's).
 Writes benchmarks/results/model.json.
 
     .venv/bin/python benchmarks/model.py [--steps 4] [--frames 4] [--recipe-steps 4]

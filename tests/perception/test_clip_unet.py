@@ -178,7 +178,8 @@ def test_placer_graph_is_the_network(encoder, text, runtime, clip_model):
     with torch.inference_mode():
         expected = placer.model(x, ids)
         got = placer.network(x, ids)
-        torch.testing.assert_close(got, expected, rtol=1e-4, atol=1e-4 * float(expected.abs().max()))
+        torch.testing.assert_close(got, expected, rtol=1e-4,
+                                   atol=1e-4 * float(expected.abs().max()))
         assert not torch.equal(got[0], got[1])
         # the exported graph takes any batch size
         torch.testing.assert_close(placer.network(x[1:], ids[1:]), got[1:], rtol=1e-4, atol=1e-4)
