@@ -7,8 +7,8 @@ same run (medians over timed calls after warm-up):
 - the shipped recipe's training step (batch dice + positive-weighted BCE) at 192x256, batch
   16: images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
   (frozen: no autograd through it, BatchNorm in eval; the shipped decoder width), fp32 in
-  the default layout (the loop before) and channels_last (the loop now) and bf16, timed
-  alternately; skipped with a note where that encoder is not there. Model steps only: the
+  the default layout and channels_last with the encoder in torch, fp32 channels_last with
+  the frozen encoder in ONNX Runtime (the loop's fp32 now), and bf16, timed alternately; skipped with a note where that encoder is not there. Model steps only: the
   data path is timed apart (augmentation ms per image at 192x256), since the loop runs it in
   the same process (num_workers 0);
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
@@ -48,7 +48,7 @@ from sp_drake.perception.peak_regions import peak_discs, peak_regions  # noqa: E
 from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_AREAS, PEAK_COUNT,  # noqa: E402
                                         PEAK_DROP, PEAK_FRACTION, PEAK_MARGINS,
                                         SemanticPlacer)
-from sp_drake.training import dice_loss  # noqa: E402
+from sp_drake.training import dice_loss, onnx_frozen_encoder  # noqa: E402
 from sp_drake.training_losses import placement_loss  # noqa: E402
 
 INFER_SIZES = ((224, 224), (480, 640))
@@ -78,11 +78,14 @@ def _input(batch: int, size, channels_last: bool) -> torch.Tensor:
 
 def train_stepper(size, bf16: bool, batch: int, encoder: str = "resnet18",
                   recipe: bool = False, decoder_scale: float = 0.0,
-                  channels_last: bool = False):
+                  channels_last: bool = False, onnx_encoder: bool = False):
     """A function that runs one optimiser step and returns its seconds; `recipe`: the
-    batch dice + pos-weighted BCE loss; channels_last as `_model`."""
+    batch dice + pos-weighted BCE loss; channels_last as `_model`; `onnx_encoder`: the
+    frozen encoder in ONNX Runtime, as the fp32 training loop runs it."""
     layout = channels_last or bf16
     model = _model(size, bf16, encoder, decoder_scale, layout).train()
+    frozen = (onnx_frozen_encoder(model, bf16=bf16, world=1, batch=batch, size=size)
+              if onnx_encoder else None)
     opt = torch.optim.AdamW([p for p in model.parameters() if p.requires_grad], lr=1e-4,
                             foreach=True)
     x, ids = _input(batch, size, layout), torch.arange(batch) % 9
@@ -90,8 +93,11 @@ def train_stepper(size, bf16: bool, batch: int, encoder: str = "resnet18",
 
     def step() -> float:
         t0 = time.perf_counter()
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-            logits = model(x, ids)
+        if frozen is not None:
+            logits = model.decode(frozen(x), ids, size)
+        else:
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                logits = model(x, ids)
         loss = (placement_loss(logits, target, dice="batch", bce_weight=1.0, bce_pos_weight=5.0)
                 if recipe else dice_loss(logits, target))
         opt.zero_grad(set_to_none=True)
@@ -161,19 +167,24 @@ def measure_training(args, modes) -> list[dict]:
 
 
 def measure_recipe(args, modes) -> dict:
-    """Per encoder, the recipe's step in fp32 in the default layout (the training loop
-    before) and channels_last (the loop's fp32 now), and bf16 channels_last where the CPU
-    has it, timed alternately (the same load for all)."""
+    """Per encoder, the recipe's step in fp32 in the default layout and channels_last with
+    the encoder in torch (the training loop before), fp32 channels_last with a frozen
+    encoder in ONNX Runtime (the loop's fp32 now), and bf16 channels_last where the CPU has
+    it, timed alternately (the same load for all)."""
     rows, notes = [], []
-    variants = [("fp32", False), ("fp32", True)] + [("bf16", True)] * ("bf16" in modes)
     for encoder in RECIPE_ENCODERS:
         if encoder not in ENCODER_CHANNELS:
             notes.append(f"encoder {encoder} not available: its rows are skipped")
             print(notes[-1])
             continue
         scale = shipped_decoder_scale() if encoder == PLACER_ENCODER else 0.0
+        frozen = encoder != "resnet18"
+        variants = ([("fp32", False, "torch"), ("fp32", True, "torch")]
+                    + [("fp32", True, "onnxruntime")] * frozen
+                    + [("bf16", True, "torch")] * ("bf16" in modes))
         steppers = {v: train_stepper(RECIPE_SIZE, v[0] == "bf16", RECIPE_BATCH, encoder,
-                                     recipe=True, decoder_scale=scale, channels_last=v[1])
+                                     recipe=True, decoder_scale=scale, channels_last=v[1],
+                                     onnx_encoder=v[2] == "onnxruntime")
                     for v in variants}
         times = {v: [] for v in variants}
         for i in range(WARMUP + args.recipe_steps):
@@ -181,16 +192,17 @@ def measure_recipe(args, modes) -> dict:
                 t = step()
                 if i >= WARMUP:
                     times[v].append(t)
-        for (mode, layout), t in times.items():
+        for (mode, layout, runtime), t in times.items():
             step = statistics.median(t)
-            row = {"encoder": encoder, "encoder_frozen": encoder != "resnet18",
+            row = {"encoder": encoder, "encoder_frozen": frozen,
                    "decoder_scale": scale, "size": list(RECIPE_SIZE), "batch": RECIPE_BATCH,
-                   "precision": mode, "channels_last": layout,
+                   "precision": mode, "channels_last": layout, "encoder_runtime": runtime,
                    "median_step_s": round(step, 3),
                    "images_per_s": round(RECIPE_BATCH / step, 1)}
             rows.append(row)
             print(f"recipe {encoder:18s} {RECIPE_SIZE[0]}x{RECIPE_SIZE[1]} batch {RECIPE_BATCH} "
-                  f"{mode} {'channels_last' if layout else 'contiguous':13s}: "
+                  f"{mode} {'channels_last' if layout else 'contiguous':13s} encoder in "
+                  f"{runtime:11s}: "
                   f"{row['images_per_s']:6.1f} images/s ({step:.2f} s/step)")
     aug = round(1e3 * statistics.median(augment_seconds(RECIPE_SIZE, 2 * args.recipe_steps)), 1)
     print(f"augment {RECIPE_SIZE[0]}x{RECIPE_SIZE[1]}: {aug} ms/image")

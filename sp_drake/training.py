@@ -42,6 +42,7 @@ from sp_drake.files import atomic_write_bytes, atomic_write_text
 from sp_drake.metrics import score_regions
 from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, read_model, use_bf16,
                                            write_model)
+from sp_drake.perception.onnx_network import OnnxNetwork
 from sp_drake.training_config import BALANCE_MODES, TrainConfig
 from sp_drake.training_ddp import (distributed, launch, process_group, rank_slices,
                                    world_size, wrap_ddp)
@@ -380,6 +381,10 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
     # on 2 cores of an AMD EPYC without AVX-512 (benchmarks/model.py, part recipe_training)
     model = model.to(memory_format=torch.channels_last)
     net, reduce = (wrap_ddp(model) if world > 1 else (model, None))
+    encoder = onnx_frozen_encoder(model, bf16=bf16, world=world, batch=config.batch_size,
+                                  size=tuple(config.model.input_size))
+    if encoder is not None and main:
+        log.info("the frozen encoder runs in ONNX Runtime")
 
     size = tuple(config.model.input_size)
     augmentation = AugmentConfig(max_rotation_deg=config.max_rotation_deg)
@@ -431,8 +436,11 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
             for group in optimizer.param_groups:
                 group["lr"] = lr
             image = batch["image"].contiguous(memory_format=torch.channels_last)
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
-                logits = net(image, batch["category_id"])
+            if encoder is not None:
+                logits = net.decode(encoder(image), batch["category_id"], image.shape[-2:])
+            else:
+                with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+                    logits = net(image, batch["category_id"])
             loss = placement_loss(logits, batch["target"][:, None], dice=config.dice,
                                   bce_weight=config.bce_weight,
                                   bce_pos_weight=config.bce_pos_weight,
@@ -472,6 +480,23 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
             state = shared[0]
     bar.close()
     return out
+
+
+def onnx_frozen_encoder(model: CLIPUNet, *, bf16: bool, world: int, batch: int,
+                        size) -> OnnxNetwork | None:
+    """`model`'s encoder as an ONNX Runtime session where nothing in it trains (no trainable
+    parameter; no BatchNorm or dropout in train mode, as the export is of eval mode) and the
+    loop runs fp32 on one process (every batch is full: the session takes the batch size).
+    On 2 cores of an AMD EPYC its forward on the shipped recipe's batch took 0.34x torch's
+    and the whole step about 0.86x (`benchmarks/model.py`, part recipe_training). None
+    otherwise: torch runs it."""
+    model.train()
+    encoder = model.encoder
+    mode_dependent = (torch.nn.modules.batchnorm._BatchNorm, torch.nn.modules.dropout._DropoutNd)
+    if bf16 or world > 1 or any(p.requires_grad for p in encoder.parameters()) \
+            or any(m.training for m in encoder.modules() if isinstance(m, mode_dependent)):
+        return None
+    return OnnxNetwork(encoder, torch.zeros(batch, 3, *size))
 
 
 def _write_run_checkpoint(out: Path, model, optimizer, config: TrainConfig, state: dict,

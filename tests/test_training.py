@@ -21,7 +21,7 @@ from sp_drake.data.augment import AugmentConfig
 from sp_drake.data.dataset import SPDataset
 from sp_drake.errors import DatasetError
 from sp_drake.training import (InMemorySplit, TrainConfig, dice_loss, epoch_batches,
-                               latest_checkpoint, learning_rate, train)
+                               latest_checkpoint, learning_rate, onnx_frozen_encoder, train)
 from sp_drake.training_losses import (bce_loss, instance_peak_loss, instance_peak_terms,
                                       location_loss, location_terms, placement_loss)
 
@@ -403,6 +403,34 @@ def test_a_frozen_encoder_gets_no_gradient_and_keeps_bn_in_eval():
     assert all(p.grad is not None for p in model.ups.parameters())
     after = model.encoder.state_dict()
     assert all(torch.equal(before[k], after[k]) for k in before)  # BN statistics too
+
+
+def test_a_frozen_encoder_in_onnx_runtime_trains_the_decoder_as_torch_does():
+    torch.manual_seed(0)
+    model = CLIPUNet(replace(MODEL, encoder="efficientnet-lite0"), pretrained=False).train()
+    encoder = onnx_frozen_encoder(model, bf16=False, world=1, batch=2, size=MODEL.input_size)
+    x, ids = torch.rand(4, 3, 48, 64), torch.tensor([0, 3, 5, 8])
+    target = (torch.rand(4, 1, 48, 64) > 0.6).float()
+    grads = []
+    for logits in (model(x, ids), model.decode(encoder(x), ids, x.shape[-2:])):
+        model.zero_grad()
+        placement_loss(logits, target, dice="batch", bce_weight=1.0).backward()
+        grads.append(torch.cat([p.grad.flatten() for p in model.parameters() if p.requires_grad]))
+    assert grads[0].abs().max() > 0
+    assert (grads[0] - grads[1]).norm() < 1e-4 * grads[0].norm()
+    with pytest.raises(ValueError, match="multiples of 2"):
+        encoder(x[:3])
+
+
+def test_the_encoder_stays_in_torch_where_it_trains_or_the_loop_is_not_plain_fp32():
+    lite = CLIPUNet(replace(MODEL, encoder="efficientnet-lite0"), pretrained=False)
+    plain = dict(bf16=False, world=1, batch=2, size=MODEL.input_size)
+    assert onnx_frozen_encoder(lite, **plain) is not None
+    assert onnx_frozen_encoder(lite, **(plain | {"bf16": True})) is None
+    assert onnx_frozen_encoder(lite, **(plain | {"world": 2})) is None
+    assert onnx_frozen_encoder(CLIPUNet(MODEL, pretrained=False), **plain) is None  # resnet18
+    lite.set_encoder_trainable_stages(1)
+    assert onnx_frozen_encoder(lite, **plain) is None
 
 
 def test_training_leaves_a_frozen_encoder_as_loaded(recipe_run):

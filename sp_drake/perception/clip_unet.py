@@ -191,14 +191,20 @@ class CLIPUNet(nn.Module):
         self.config = replace(self.config, encoder_trainable_stages=stages)
 
     def forward(self, image: torch.Tensor, category_ids: torch.Tensor) -> torch.Tensor:
-        feats = self.encoder(image)
+        return self.decode(self.encoder(image), category_ids, image.shape[-2:])
+
+    def decode(self, feats: list[torch.Tensor], category_ids: torch.Tensor,
+               size) -> torch.Tensor:
+        """The model after its encoder: logits at `size` (H, W) from the encoder's features
+        of the image, for a caller that runs a frozen encoder elsewhere (the training loop
+        in ONNX Runtime)."""
         text = self.text(category_ids)
         x = self.conv1(feats[3])
         for proj, up, skip in zip(self.text_proj, self.ups, feats[2::-1]):
             x = x * proj(text).to(x.dtype)[:, :, None, None]
             x = up(x, skip)
         x = self.head(x)
-        return F.interpolate(x, size=image.shape[-2:], mode="bilinear", align_corners=False)
+        return F.interpolate(x, size=tuple(size), mode="bilinear", align_corners=False)
 
 
 def cpu_has_bf16() -> bool:
