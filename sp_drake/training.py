@@ -488,8 +488,8 @@ def onnx_frozen_encoder(model: CLIPUNet, *, bf16: bool, world: int, batch: int,
     parameter; no BatchNorm or dropout in train mode, as the export is of eval mode) and the
     loop runs fp32 on one process (every batch is full: the session takes the batch size).
     On 2 cores of an AMD EPYC its forward on the shipped recipe's batch took 0.34x torch's
-    and the whole step about 0.86x (`benchmarks/model.py`, part recipe_training). None
-    otherwise: torch runs it."""
+    and the benchmark's step about 0.86x (`benchmarks/model.py`, part recipe_training), the
+    loop with its data path 0.95x. None otherwise: torch runs it."""
     model.train()
     encoder = model.encoder
     mode_dependent = (torch.nn.modules.batchnorm._BatchNorm, torch.nn.modules.dropout._DropoutNd)
