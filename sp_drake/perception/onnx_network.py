@@ -3,7 +3,7 @@ memory. On a CPU without bf16 it is the faster of the two for EfficientNet-Lite'
 depthwise layers: on 2 cores of an AMD EPYC, fp32, the placer's 240 x 320 frame took 0.73x
 the frozen TorchScript graph's time and the shipped recipe's training step, with the frozen
 encoder run here, about 0.86x torch's (`benchmarks/model.py`, parts placer and
-recipe_training)."""
+recipe_training; the training loop with its data path 0.95x)."""
 
 import io
 import warnings
