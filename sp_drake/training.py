@@ -489,7 +489,8 @@ def onnx_frozen_encoder(model: CLIPUNet, *, bf16: bool, world: int, batch: int,
     loop runs fp32 on one process (every batch is full: the session takes the batch size).
     On 2 cores of an AMD EPYC its forward on the shipped recipe's batch took 0.34x torch's
     and the benchmark's step about 0.86x (`benchmarks/model.py`, part recipe_training), the
-    loop with its data path 0.95x. None otherwise: torch runs it."""
+    loop with its data path 0.95x. None otherwise: torch runs it.
+    Leaves `model` in train mode, the mode the check is of."""
     model.train()
     encoder = model.encoder
     mode_dependent = (torch.nn.modules.batchnorm._BatchNorm, torch.nn.modules.dropout._DropoutNd)
