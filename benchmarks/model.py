@@ -8,9 +8,12 @@ same run (medians over timed calls after warm-up):
   16: images/s and median step time for resnet18 (trained end to end) and efficientnet-lite2
   (frozen: no autograd through it, BatchNorm in eval; the shipped decoder width), fp32 in
   the default layout and channels_last with the encoder in torch, fp32 channels_last with
-  the frozen encoder in ONNX Runtime (the loop's fp32 now), and bf16, timed alternately; skipped with a note where that encoder is not there. Model steps only: the
-  data path is timed apart (augmentation ms per image at 192x256), since the loop runs it in
-  the same process (num_workers 0);
+  the frozen encoder in ONNX Runtime (the loop's fp32 now), and bf16, timed alternately;
+  skipped with a note where that encoder is not there. Model steps only: the data path is
+  timed apart (augmentation ms per image at 192x256), since the loop runs it in the same
+  process (num_workers 0); and the head alone, forward + backward, with its last x2
+  upsampling before the 1x1 output conv (the official code's order) and after (as the
+  model runs it);
 - the placer: `SemanticPlacer.predict` on a 240x320 RGB frame (resize in, probabilities
   out at the frame's size) with the shipped architecture (efficientnet-lite2, 192x256
   input, the decoder width of models/sp_default) as the placer runs it (BatchNorm folded,
@@ -32,17 +35,19 @@ import os
 import statistics
 import sys
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
 
 from sp_drake.data.augment import augment  # noqa: E402
-from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, cpu_has_bf16,  # noqa: E402
-                                           read_model_config)
+from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, _run_head,  # noqa: E402
+                                           cpu_has_bf16, read_model_config)
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
 from sp_drake.perception.peak_regions import peak_discs, peak_regions  # noqa: E402
 from sp_drake.perception.placer import (DEFAULT_MODEL, PEAK_AREAS, PEAK_COUNT,  # noqa: E402
@@ -138,6 +143,28 @@ def inference_seconds(size, bf16: bool, frames: int, encoder: str, batch: int) -
     return times[WARMUP:]
 
 
+def head_seconds(steps: int) -> dict[str, list[float]]:
+    """Forward + backward seconds of the shipped architecture's head alone (its last
+    three stages and 1x1 output conv, on a training batch), in the order the official code
+    runs it (the last x2 upsampling before the conv) and as `_run_head` runs it (after),
+    timed alternately."""
+    model = _model(RECIPE_SIZE, False, PLACER_ENCODER, shipped_decoder_scale(), True).train()
+    width = model.head[0][0].body[0].in_channels
+    x = torch.rand(RECIPE_BATCH, width, RECIPE_SIZE[0] // 4, RECIPE_SIZE[1] // 4)
+    x = x.contiguous(memory_format=torch.channels_last).requires_grad_()
+    orders = {"upsample_then_conv": model.head,
+              "conv_then_upsample": partial(_run_head, model.head)}
+    times = {k: [] for k in orders}
+    for i in range(WARMUP + steps):
+        for k, head in orders.items():
+            t0 = time.perf_counter()
+            F.interpolate(head(x), size=RECIPE_SIZE, mode="bilinear",
+                          align_corners=False).sum().backward()
+            if i >= WARMUP:
+                times[k].append(time.perf_counter() - t0)
+    return times
+
+
 def measure_inference(args, modes) -> list[dict]:
     rows = []
     for encoder in ENCODERS:
@@ -206,7 +233,14 @@ def measure_recipe(args, modes) -> dict:
                   f"{row['images_per_s']:6.1f} images/s ({step:.2f} s/step)")
     aug = round(1e3 * statistics.median(augment_seconds(RECIPE_SIZE, 2 * args.recipe_steps)), 1)
     print(f"augment {RECIPE_SIZE[0]}x{RECIPE_SIZE[1]}: {aug} ms/image")
-    return {"rows": rows, "augment_ms_per_image": aug, "notes": notes}
+    head = {}
+    if PLACER_ENCODER in ENCODER_CHANNELS:
+        for order, t in head_seconds(4 * args.recipe_steps).items():
+            head[order] = round(1e3 * statistics.median(t), 1)
+            print(f"head alone, forward + backward, batch {RECIPE_BATCH}, {order}: "
+                  f"{head[order]} ms")
+    return {"rows": rows, "augment_ms_per_image": aug, "head_ms_forward_backward": head,
+            "notes": notes}
 
 
 def placer_seconds(placer: SemanticPlacer, frames: int) -> list[float]:

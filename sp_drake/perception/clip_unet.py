@@ -203,8 +203,23 @@ class CLIPUNet(nn.Module):
         for proj, up, skip in zip(self.text_proj, self.ups, feats[2::-1]):
             x = x * proj(text).to(x.dtype)[:, :, None, None]
             x = up(x, skip)
-        x = self.head(x)
-        return F.interpolate(x, size=tuple(size), mode="bilinear", align_corners=False)
+        return F.interpolate(_run_head(self.head, x), size=tuple(size), mode="bilinear",
+                             align_corners=False)
+
+
+def _run_head(head: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """`head(x)` with the last stage's x2 upsampling moved after the 1x1 output conv: the
+    same map, since a 1x1 conv commutes with bilinear interpolation (its weights sum to 1),
+    but the conv and the upsampling then run on one channel, not on the last stage's
+    several at twice the size: on the shipped recipe's batch the head's forward and
+    backward took 0.73x the time (`benchmarks/model.py`, part recipe_training)."""
+    *stages, last, to_logits = head
+    for stage in stages:
+        x = stage(x)
+    *blocks, upsample = last
+    for block in blocks:
+        x = block(x)
+    return upsample(to_logits(x))
 
 
 def cpu_has_bf16() -> bool:

@@ -9,7 +9,8 @@ from safetensors.torch import save_file
 
 from sp_drake.errors import CategoryError, ConfigError, ImageError, SPError
 from sp_drake.perception import placer as placer_module
-from sp_drake.perception.clip_unet import CLIPUNet, ModelConfig, read_model, write_model
+from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, _run_head, read_model,
+                                           write_model)
 from sp_drake.errors import CheckpointError
 from sp_drake.perception.encoders import ClipRN50Encoder
 from sp_drake.perception.placer import SemanticPlacer
@@ -56,6 +57,14 @@ def test_official_decoder_widths_for_clip_and_quarter_for_resnet(clip_model):
     assert [u.conv[0].in_channels for u in clip_model.ups] == [2048, 1024, 512]
     assert [u.conv[-3].out_channels for u in clip_model.ups] == [512, 256, 128]
     assert [p.out_features for p in _model().text_proj] == [256, 128, 64]
+
+
+def test_head_upsamples_after_its_output_conv_to_the_same_map():
+    model = _model()
+    with torch.no_grad():  # a bias away from zero, so a misplaced bias term shows
+        model.head[-1].bias.fill_(0.7)
+        x = torch.rand(2, model.head[0][0].body[0].in_channels, 12, 16)
+        assert torch.allclose(_run_head(model.head, x), model.head(x), atol=1e-5)
 
 
 def test_text_conditioning_changes_the_output():
