@@ -54,3 +54,19 @@ def test_an_image_without_a_region_is_counted_with_where_its_top_pixel_lies():
     assert recall_misses.image_counts(raw, target)["no region, top pixel on a target"] == 0
     raw[15, 15] = 0.6  # a region: the image is not counted as silent
     assert recall_misses.image_counts(raw, target)["no region"] == 0
+
+
+def test_the_second_recall_leaves_out_the_instances_under_the_fraction():
+    target = np.zeros((20, 20), np.int32)
+    target[5:10, 5:10] = 1  # 25 px, 6% of the image
+    target[0, 0:2] = 2  # a 2 px sliver, 0.5%
+    decoded = np.zeros((20, 20), np.float32)
+    decoded[6:9, 6:9] = 0.8  # hits the large instance only
+    assert recall_misses.recall_pair(decoded, target, 0.01) == (0.5, 1.0)
+    assert recall_misses.recall_pair(decoded, target, 0.0) == (0.5, 0.5)
+    every, large = recall_misses.recall_pair(decoded, np.where(target == 2, 2, 0), 0.01)
+    assert every == 0.0 and np.isnan(large)  # only a sliver: no second recall there
+    summary = recall_misses.recall_summary([(0.5, 1.0), (0.0, float("nan"))])
+    assert summary == {"images": 2, "all_instances": 25.0,
+                       "images_with_a_large_enough_instance": 1,
+                       "large_enough_instances": 100.0}
