@@ -35,7 +35,6 @@ import os
 import statistics
 import sys
 import time
-from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -46,7 +45,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from machine import machine_info  # noqa: E402
 
 from sp_drake.data.augment import augment  # noqa: E402
-from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, _run_head,  # noqa: E402
+from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig,  # noqa: E402
+                                           _head_before_upsampling,
                                            cpu_has_bf16, read_model_config)
 from sp_drake.perception.encoders import ENCODER_CHANNELS  # noqa: E402
 from sp_drake.perception.peak_regions import peak_discs, peak_regions  # noqa: E402
@@ -146,14 +146,15 @@ def inference_seconds(size, bf16: bool, frames: int, encoder: str, batch: int) -
 def head_seconds(steps: int) -> dict[str, list[float]]:
     """Forward + backward seconds of the shipped architecture's head alone (its last
     three stages and 1x1 output conv, on a training batch), in the order the official code
-    runs it (the last x2 upsampling before the conv) and as `_run_head` runs it (after),
-    timed alternately."""
+    runs it (the last x2 upsampling before the conv) and as the model runs it (after:
+    `_head_before_upsampling`, then the upsampling), timed alternately."""
     model = _model(RECIPE_SIZE, False, PLACER_ENCODER, shipped_decoder_scale(), True).train()
     width = model.head[0][0].body[0].in_channels
     x = torch.rand(RECIPE_BATCH, width, RECIPE_SIZE[0] // 4, RECIPE_SIZE[1] // 4)
     x = x.contiguous(memory_format=torch.channels_last).requires_grad_()
+    upsample = model.head[-2][-1]
     orders = {"upsample_then_conv": model.head,
-              "conv_then_upsample": partial(_run_head, model.head)}
+              "conv_then_upsample": lambda x: upsample(_head_before_upsampling(model.head, x))}
     times = {k: [] for k in orders}
     for i in range(WARMUP + steps):
         for k, head in orders.items():
@@ -318,11 +319,11 @@ def measure_placer(args, modes) -> list[dict]:
                 runtime="onnxruntime")
         eager = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
                                precision=mode, runtime="torch")
-        eager.network = eager.model
+        eager.network = eager.model.coarse_logits
         unfolded = SemanticPlacer(_model(PLACER_INPUT, False, PLACER_ENCODER, scale),
                                   precision=mode, runtime="torch")
         unfolded.network = _model(PLACER_INPUT, mode == "bf16", PLACER_ENCODER, scale).eval().to(
-            unfolded.dtype)
+            unfolded.dtype).coarse_logits
         variants |= {("folded", "eager"): eager, ("unfolded", "eager"): unfolded}
         times = {k: [] for k in variants}
         for _ in range(max(1, args.frames // 4)):

@@ -191,35 +191,50 @@ class CLIPUNet(nn.Module):
         self.config = replace(self.config, encoder_trainable_stages=stages)
 
     def forward(self, image: torch.Tensor, category_ids: torch.Tensor) -> torch.Tensor:
-        return self.decode(self.encoder(image), category_ids, image.shape[-2:])
+        return self.upsample_logits(self.coarse_logits(image, category_ids), image.shape[-2:])
+
+    def coarse_logits(self, image: torch.Tensor, category_ids: torch.Tensor) -> torch.Tensor:
+        """The model up to its logits before the head's last x2 upsampling (one channel),
+        for a caller that upsamples them itself (`upsample_logits`): the placer, whose ONNX
+        Runtime graph padded that one channel to eight to upsample it."""
+        return self._coarse_decode(self.encoder(image), category_ids)
 
     def decode(self, feats: list[torch.Tensor], category_ids: torch.Tensor,
                size) -> torch.Tensor:
         """The model after its encoder: logits at `size` (H, W) from the encoder's features
         of the image, for a caller that runs a frozen encoder elsewhere (the training loop
         in ONNX Runtime)."""
+        return self.upsample_logits(self._coarse_decode(feats, category_ids), size)
+
+    def upsample_logits(self, coarse: torch.Tensor, size) -> torch.Tensor:
+        """`coarse_logits` through the head's last x2 upsampling, then resized to `size`:
+        the model's logits."""
+        return F.interpolate(self.head[-2][-1](coarse), size=tuple(size), mode="bilinear",
+                             align_corners=False)
+
+    def _coarse_decode(self, feats: list[torch.Tensor], category_ids: torch.Tensor):
         text = self.text(category_ids)
         x = self.conv1(feats[3])
         for proj, up, skip in zip(self.text_proj, self.ups, feats[2::-1]):
             x = x * proj(text).to(x.dtype)[:, :, None, None]
             x = up(x, skip)
-        return F.interpolate(_run_head(self.head, x), size=tuple(size), mode="bilinear",
-                             align_corners=False)
+        return _head_before_upsampling(self.head, x)
 
 
-def _run_head(head: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
-    """`head(x)` with the last stage's x2 upsampling moved after the 1x1 output conv: the
-    same map, since a 1x1 conv commutes with bilinear interpolation (its weights sum to 1),
-    but the conv and the upsampling then run on one channel, not on the last stage's
-    several at twice the size: on the shipped recipe's batch the head's forward and
-    backward took 0.73x the time (`benchmarks/model.py`, part recipe_training)."""
+def _head_before_upsampling(head: nn.Sequential, x: torch.Tensor) -> torch.Tensor:
+    """`head(x)` but for the last stage's x2 upsampling, which moves after the 1x1 output
+    conv: the same map once upsampled, since a 1x1 conv commutes with bilinear
+    interpolation (its weights sum to 1), but the conv and the upsampling then run on one
+    channel, not on the last stage's several at twice the size: on the shipped recipe's
+    batch the head's forward and backward took 0.73x the time (`benchmarks/model.py`,
+    part recipe_training)."""
     *stages, last, to_logits = head
     for stage in stages:
         x = stage(x)
-    *blocks, upsample = last
+    *blocks, _ = last
     for block in blocks:
         x = block(x)
-    return upsample(to_logits(x))
+    return to_logits(x)
 
 
 def cpu_has_bf16() -> bool:

@@ -107,8 +107,11 @@ class SemanticPlacer:
         self.dtype = torch.bfloat16 if self.bf16 else torch.float32
         self.model = self.model.to(dtype=self.dtype, memory_format=torch.channels_last)
         self.runtime = _runtime(runtime, self.bf16)
-        self.network = (_frozen_graph(self.model, self.dtype) if self.runtime == "torch"
-                        else OnnxNetwork(self.model, *_example_inputs(self.model, self.dtype)))
+        # The network gives the coarse logits; their upsampling (one channel) runs in torch.
+        coarse = _CoarseLogits(self.model)
+        examples = _example_inputs(self.model, self.dtype)
+        self.network = (_frozen_graph(coarse, *examples) if self.runtime == "torch"
+                        else OnnxNetwork(coarse, *examples))
 
     @staticmethod
     def has_default() -> bool:
@@ -167,7 +170,8 @@ class SemanticPlacer:
             x = torch.stack([self._to_input(im) for im in chunk]).to(self.dtype)
             x = x.contiguous(memory_format=torch.channels_last)
             with torch.inference_mode():
-                logits = self.network(x, conditions[start:start + self.batch_size]).float()
+                coarse = self.network(x, conditions[start:start + self.batch_size]).float()
+                logits = self.model.upsample_logits(coarse, x.shape[-2:])
             for im, lg, (margin, area) in zip(chunk, logits, cuts[start:start + self.batch_size]):
                 lg = F.interpolate(lg[None], size=im.shape[:2], mode="bilinear",
                                    align_corners=False)
@@ -221,13 +225,27 @@ def _example_inputs(model: CLIPUNet, dtype: torch.dtype) -> tuple[torch.Tensor, 
     return image, _conditions(model, [OBJECT_CATEGORIES[0]], dtype)
 
 
-def _frozen_graph(model: CLIPUNet, dtype: torch.dtype) -> torch.jit.ScriptModule:
+class _CoarseLogits(torch.nn.Module):
+    """`model.coarse_logits` as a module's forward, to export or trace. Left in the ONNX
+    Runtime graph, the upsampling after it ran on one channel padded to eight at twice the
+    input size, then reordered out of that blocked layout: in torch the 240 x 320 frame took
+    0.97x the time (2 cores of an AMD EPYC; the model card, "Speed")."""
+
+    def __init__(self, model: CLIPUNet):
+        super().__init__()
+        self.model = model
+
+    def forward(self, image: torch.Tensor, conditions: torch.Tensor) -> torch.Tensor:
+        return self.model.coarse_logits(image, conditions)
+
+
+def _frozen_graph(model: torch.nn.Module, image: torch.Tensor,
+                  condition: torch.Tensor) -> torch.jit.ScriptModule:
     """`model`'s forward traced and frozen into one TorchScript graph: the same function
     without eager mode's Python call per layer, which EfficientNet-Lite's many small layers
     pay on every frame (a 240 x 320 frame 0.85x the eager time on 2 cores of an AMD EPYC,
     fp32; `benchmarks/model.py`, part placer). Traced on one image; the graph takes any
     batch at the model's input size."""
-    image, condition = _example_inputs(model, dtype)
     with warnings.catch_warnings():  # torch.jit's deprecation notes; the shape check traced
         warnings.simplefilter("ignore", FutureWarning)
         warnings.simplefilter("ignore", torch.jit.TracerWarning)

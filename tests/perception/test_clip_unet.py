@@ -9,8 +9,8 @@ from safetensors.torch import save_file
 
 from sp_drake.errors import CategoryError, ConfigError, ImageError, SPError
 from sp_drake.perception import placer as placer_module
-from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, _run_head, read_model,
-                                           write_model)
+from sp_drake.perception.clip_unet import (CLIPUNet, ModelConfig, _head_before_upsampling,
+                                           read_model, write_model)
 from sp_drake.errors import CheckpointError
 from sp_drake.perception.encoders import ClipRN50Encoder
 from sp_drake.perception.placer import SemanticPlacer
@@ -64,7 +64,8 @@ def test_head_upsamples_after_its_output_conv_to_the_same_map():
     with torch.no_grad():  # a bias away from zero, so a misplaced bias term shows
         model.head[-1].bias.fill_(0.7)
         x = torch.rand(2, model.head[0][0].body[0].in_channels, 12, 16)
-        assert torch.allclose(_run_head(model.head, x), model.head(x), atol=1e-5)
+        upsampled = model.head[-2][-1](_head_before_upsampling(model.head, x))
+        assert torch.allclose(upsampled, model.head(x), atol=1e-5)
 
 
 def test_text_conditioning_changes_the_output():
@@ -185,10 +186,13 @@ def test_placer_graph_is_the_network(encoder, text, runtime, clip_model):
     x = torch.rand(3, 3, *SIZE).contiguous(memory_format=torch.channels_last)
     ids = placer.model.text.encode(["vase", "book", "laptop"])
     with torch.inference_mode():
-        expected = placer.model(x, ids)
+        expected = placer.model.coarse_logits(x, ids)
         got = placer.network(x, ids)
         torch.testing.assert_close(got, expected, rtol=1e-4,
                                    atol=1e-4 * float(expected.abs().max()))
+        full = placer.model(x, ids)  # the network and the upsampling after it: the model
+        torch.testing.assert_close(placer.model.upsample_logits(got, SIZE), full, rtol=1e-4,
+                                   atol=1e-4 * float(full.abs().max()))
         assert not torch.equal(got[0], got[1])
         # the exported graph takes any batch size
         torch.testing.assert_close(placer.network(x[1:], ids[1:]), got[1:], rtol=1e-4, atol=1e-4)
