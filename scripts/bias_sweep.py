@@ -61,7 +61,8 @@ def main() -> None:
     chosen = []
     for c, b in best.items():
         chosen += [r for r in runs[b].results if r.category == c]
-    combined = percent(runs[args.biases[0]].figures(chosen))
+    combined = percent(Evaluation(method="clip-unet", mode="paper", threshold=0.5,
+                                  results=chosen).figures())
     print(f"each category's bias of the highest recall: {best}\n  combined: {combined}")
     result = {"data": str(args.data), "split": args.split, "every": args.every,
               "checkpoint": args.checkpoint or "models/sp_default", "rows": rows,
