@@ -388,12 +388,13 @@ def _train_rank(config: TrainConfig, resume: bool, progress: bool) -> Path:
 
     size = tuple(config.model.input_size)
     augmentation = AugmentConfig(max_rotation_deg=config.max_rotation_deg)
-    train_src = SPDataset(config.data, "train", augment=config.augment and not config.preload,
+    train_roots = [config.data, *config.more_train_data]
+    train_src = SPDataset(train_roots, "train", augment=config.augment and not config.preload,
                           size=size, seed=config.seed, targets_only=config.targets_only,
                           augment_config=augmentation)
     if len(train_src) < config.batch_size:
-        raise ConfigError(f"{config.data}: {len(train_src)} train samples, fewer than "
-                          f"batch_size {config.batch_size}")
+        raise ConfigError(f"{', '.join(train_roots)}: {len(train_src)} train samples, "
+                          f"fewer than batch_size {config.batch_size}")
     total = len(train_src) // config.batch_size * config.epochs
     if config.warmup_steps >= total:
         raise ConfigError(f"train config: warmup_steps {config.warmup_steps}: expected "

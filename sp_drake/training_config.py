@@ -19,6 +19,9 @@ BALANCE_MODES = ("none", "category")
 @dataclass
 class TrainConfig:
     data: str = "data/sp"  # dataset root (train and val splits)
+    # more dataset roots whose train splits join `data`'s (more scenes than one dataset
+    # holds; e.g. a train-only dataset of another seed); val stays `data`'s
+    more_train_data: list = field(default_factory=list)
     out: str = "runs/sp"  # run folder
     model: ModelConfig = field(default_factory=ModelConfig)
     init: str = ""  # a saved model to fine-tune from (its model config is used, but for
@@ -132,6 +135,9 @@ def _check_values(c: TrainConfig) -> None:
              ("num_workers", c.num_workers >= 0, ">= 0"), ("val_limit", c.val_limit >= 0, ">= 0"),
              ("eval_every", c.eval_every >= 1, ">= 1"),
              ("checkpoint_every", c.checkpoint_every >= 0, ">= 0 (0: at epoch ends only)")]
+    if not all(isinstance(root, str) and root for root in c.more_train_data):
+        raise ConfigError(f"train config: more_train_data {c.more_train_data!r}: expected "
+                          "a list of dataset roots")
     choices = [("optimizer", ("adamw", "sgd")), ("schedule", ("cosine", "step")),
                ("precision", ("auto", "fp32", "bf16")), ("dice", DICE_MODES),
                ("balance", BALANCE_MODES)]

@@ -169,7 +169,9 @@ def test_location_term_ranks_the_target_above_the_rest_of_the_map():
                                           ("init_input_size", [224]),
                                           ("init_input_size", "224x288"),
                                           ("batch_size", True), ("lr", "fast"),
-                                          ("precision", "fp16")])
+                                          ("precision", "fp16"),
+                                          ("more_train_data", "data/more"),
+                                          ("more_train_data", [""])])
 def test_bad_config_values_name_their_field(field, value):
     with pytest.raises(ConfigError, match=rf"^train config: {field} "):
         TrainConfig.from_dict({field: value})
@@ -378,6 +380,14 @@ def test_a_mid_epoch_checkpoint_resumes_exactly(run, tiny_data, tmp_path, caplog
         [r["train_loss"] for r in _history(run)]
     with pytest.raises(ConfigError, match="checkpoint_every"):
         _config(tiny_data, part, checkpoint_every=-1)
+
+
+def test_more_train_data_joins_the_train_split_and_not_val(run, tiny_data, tmp_path):
+    out = train(_config(tiny_data, tmp_path / "more", epochs=1,
+                        more_train_data=[str(tiny_data)]), progress=False)
+    once, twice = _history(run)[0], _history(out)[0]
+    assert int(twice["step"]) == 2 * int(once["step"])
+    assert twice["val_samples"] == once["val_samples"]
 
 
 def test_resume_from_a_corrupt_checkpoint_is_a_clear_error(run, tiny_data, tmp_path):

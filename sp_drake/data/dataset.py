@@ -4,7 +4,9 @@ Item keys: ``image`` (3 x H x W float32 in [0, 1], object-free), ``category`` (s
 ``category_id`` (int, index in `vocabulary.OBJECT_CATEGORIES`), ``target`` (H x W float32
 0/1 placement mask), ``target_instances``, ``receptacles``, ``surfaces`` (H x W int64
 instance maps), ``depth`` (1 x H x W float32 metres, inf = no return), ``intrinsics``
-(3 x 3 float32, for the returned size), ``sample_id`` (str). With `size`, everything is
+(3 x 3 float32, for the returned size), ``sample_id`` (str). `root` may be a list of
+dataset roots: their samples of the split, in that order, as one (training on the scenes
+of several generated datasets). With `size`, everything is
 resized (bilinear for the image, nearest for maps and depth). With `augment` (train only)
 the image and all maps are augmented together (`augment.augment`); the intrinsics then
 still describe the unaugmented geometry. The image is as stored: in a generated train
@@ -33,12 +35,18 @@ class SPDataset(Dataset):
             raise DatasetError(f"unknown split {split!r}; expected one of {SPLITS}")
         if augment and split != "train":
             raise DatasetError("augmentation is for the train split only")
-        self.root = root
-        self.info = read_info(root)
+        roots = list(root) if isinstance(root, list | tuple) else [root]
+        if not roots:
+            raise DatasetError("no dataset root given")
         wanted = None if categories is None else {check_object_category(c) for c in categories}
-        self.records = [r for r in read_manifest(root) if r["split"] == split
-                        and (wanted is None or r["category"] in wanted)
-                        and (not targets_only or r["target_pixels"] > 0)]
+        self.records, self._roots = [], []
+        for one in roots:
+            read_info(one)  # a root that is no dataset fails here, by name
+            kept = [r for r in read_manifest(one) if r["split"] == split
+                    and (wanted is None or r["category"] in wanted)
+                    and (not targets_only or r["target_pixels"] > 0)]
+            self.records += kept
+            self._roots += [one] * len(kept)
         self.split = split
         self.augment = augment
         self.size = size
@@ -55,7 +63,7 @@ class SPDataset(Dataset):
 
     def raw(self, index: int) -> SampleArrays:
         """The sample as stored (numpy, native resolution), e.g. for evaluation."""
-        return read_sample(self.root, self.records[index])
+        return read_sample(self._roots[index], self.records[index])
 
     def __getitem__(self, index: int) -> dict:
         s = self.raw(index)

@@ -148,6 +148,23 @@ def clean_twin(tiny_dataset, tmp_path_factory):
     return root, generate_dataset(root, config, progress=False)
 
 
+def test_several_roots_are_one_split_in_order(tiny_dataset, clean_twin):
+    first, second = SPDataset(tiny_dataset[0], "train"), SPDataset(clean_twin[0], "train")
+    both = SPDataset([tiny_dataset[0], clean_twin[0]], "train")
+    assert len(both) == len(first) + len(second) > len(first) > 0
+    assert both.records == first.records + second.records
+    # a sample with camera effects in the first root is a clean render in the second
+    i = next(i for i, r in enumerate(first.records) if r["camera_effects"] is not None)
+    n = len(first)
+    assert np.array_equal(both.raw(i).rgb, first.raw(i).rgb)
+    assert np.array_equal(both.raw(n + i).rgb, second.raw(i).rgb)
+    assert not np.array_equal(both.raw(n + i).rgb, first.raw(i).rgb)
+    with pytest.raises(DatasetError, match="no dataset root"):
+        SPDataset([], "train")
+    with pytest.raises(DatasetError, match=r"nowhere is not an SP dataset"):
+        SPDataset([tiny_dataset[0], tiny_dataset[0].parent / "nowhere"], "train")
+
+
 def test_train_images_get_recorded_effects_and_nothing_else_changes(tiny_dataset, clean_twin):
     root, records = tiny_dataset
     clean_root, clean = clean_twin
