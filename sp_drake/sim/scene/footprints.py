@@ -30,7 +30,12 @@ class Rect:
 
 
 def overlaps(a: Rect, b: Rect, margin: float = 0.0) -> bool:
-    """True when the rectangles come closer than `margin` (separating-axis test)."""
+    """True when the rectangles come closer than `margin` (separating-axis test). Pairs
+    whose circumscribed circles are apart by more than float noise are answered without
+    it: the free-space grid and the layout sampler ask mostly about far pairs."""
+    reach = (math.hypot(a.w + margin, a.d + margin) + math.hypot(b.w + margin, b.d + margin)) / 2
+    if math.hypot(a.x - b.x, a.y - b.y) > reach + 1e-6:
+        return False
     a, b = a.grown(margin / 2), b.grown(margin / 2)
     ca, cb = a.corners(), b.corners()
     for axis in np.vstack([a.axes(), b.axes()]):
